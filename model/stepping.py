@@ -48,14 +48,11 @@ class Stepper:
     pad_damping: float
     subgrade_stiffness: float
     subgrade_damping: float
-    small_D: np.ndarray              # (n_s, n_s)
+    vehicle_elimination: tuple       # the constant vehicle block eliminated: see eliminate_vehicle
     small_mass: np.ndarray           # (n_s,)
     small_damping: np.ndarray        # (n_s, n_s)
     small_load: np.ndarray           # (n_s,)
     A: np.ndarray                    # (4, 3)
-    B: np.ndarray                    # (4, n_s)
-    G: np.ndarray                    # (n_s, 4)
-    E: np.ndarray                    # (n_s, 12) probes ordered d*4 + wheel
     wheel_coupling: tuple            # Model 2: (K_v[:6, w], C_v[:6, w], C_v[w, :6], k_ww, c_ww, M_w, F_w)
     length_m: float
     n_harmonics: int
@@ -65,7 +62,7 @@ class Stepper:
         return (self.H_blocks, self.H_index, self.rail_mass_diag, self.rail_load, self.sleeper_map,
                 self.chain_solve, self.chain_damping, self.foundation_mass, self.foundation_load,
                 self.pad_stiffness_eff, self.pad_damping, self.subgrade_stiffness, self.subgrade_damping,
-                self.small_D, self.small_mass, self.small_damping, self.small_load, self.A, self.B, self.G, self.E,
+                self.vehicle_elimination, self.small_mass, self.small_damping, self.small_load, self.A,
                 self.wheel_coupling)
 
 
@@ -132,6 +129,20 @@ def chain_factor(S: np.ndarray, n: int) -> tuple[np.ndarray, ...]:
     return 1.0 / ss, sb, np.append(off, 0.0), m, 1.0 / d
 
 
+def eliminate_vehicle(D: np.ndarray, B: np.ndarray, G: np.ndarray, E: np.ndarray) -> tuple:
+    """The vehicle block D is the same at every step, so it is eliminated once.
+
+    From D u_s = b_s − E P₀ − (G − E P₁) μ (P = Ψᵀ[H b'_z, HΦ_w], the step's probe products),
+    u_s = D⁻¹b_s − D⁻¹E P₀ − (D⁻¹G − D⁻¹E P₁) μ, which leaves a 4×4 system in μ per step.
+    Returns (D⁻¹, D⁻¹G, D⁻¹E, B D⁻¹, B D⁻¹G, B D⁻¹E, n_E) with n_E the probe columns E uses.
+    """
+    D_inv = np.linalg.inv(D)
+    used = np.flatnonzero(np.abs(E).max(axis=0) > 0)
+    n_E = int(used.max()) + 1 if used.size else 0
+    BD = B @ D_inv
+    return tuple(np.ascontiguousarray(x) for x in (D_inv, D_inv @ G, D_inv @ E, BD, BD @ G, BD @ E)) + (n_E,)
+
+
 def build_stepper(system: System, dt_s: float, model: int) -> Stepper:
     """Precompute the condensed rail inverse and the small system for steps of `dt_s`."""
     sc = system.scenario
@@ -184,10 +195,9 @@ def build_stepper(system: System, dt_s: float, model: int) -> Stepper:
         foundation_mass=system.foundation_mass.copy(), foundation_load=system.gravity_load[system.foundation].copy(),
         pad_stiffness_eff=kp_eff, pad_damping=f.pad_damping_N_s_m,
         subgrade_stiffness=f.subgrade_stiffness_N_m, subgrade_damping=f.subgrade_damping_N_s_m,
-        small_D=np.ascontiguousarray(D), small_mass=np.ascontiguousarray(small_mass),
+        vehicle_elimination=eliminate_vehicle(D, B, G, E), small_mass=np.ascontiguousarray(small_mass),
         small_damping=np.ascontiguousarray(small_damping), small_load=np.ascontiguousarray(small_load),
-        A=np.ascontiguousarray(A), B=np.ascontiguousarray(B), G=np.ascontiguousarray(G),
-        E=np.ascontiguousarray(E), wheel_coupling=coupling, length_m=sc.rail.length_m,
+        A=np.ascontiguousarray(A), wheel_coupling=coupling, length_m=sc.rail.length_m,
         n_harmonics=sc.rail.n_harmonics)
 
 
@@ -349,7 +359,7 @@ def _sleeper_loads(smap, p, out, pe, po, ze, zo):
 
 @numba.njit(cache=True, fastmath=True, nogil=True)
 def _solve_small(A, b, x):
-    """Gaussian elimination with partial pivoting for the (4 + n_s)-sized system; A, b are overwritten."""
+    """Gaussian elimination with partial pivoting for the per-step 4×4 system; A, b are overwritten."""
     n = b.shape[0]
     for c in range(n):
         p = c
@@ -388,7 +398,7 @@ def _newmark_update(u_new, u, v, a, am, ac, c4):
 @numba.njit(cache=True, fastmath=True, nogil=True)
 def newmark_loop(model, dt, speed, x_wheels0, n_steps, length, k,
                  H_blocks, H_index, m_r, f_z, smap, chain, cdamp, m_f, f_f, kp_eff, cp, ksg, csg,
-                 D, m_s, C_s, f_s, A, B, G, E, coupling,
+                 elimination, m_s, C_s, f_s, A, coupling,
                  r_all, rd_all, rdd_all,
                  u_z, v_z, a_z, u_f, v_f, a_f, u_s, v_s, a_s,
                  out_z, out_f, out_s, out_mu, out_under, blowup_m):
@@ -422,9 +432,9 @@ def newmark_loop(model, dt, speed, x_wheels0, n_steps, length, k,
                                          np.zeros(nf), np.zeros(nf))
     ah_s, vh_s, b_s, cvs = np.zeros(ns), np.zeros(ns), np.zeros(ns), np.zeros(ns)
     pad_v = np.zeros(n_sl)
-    small = np.zeros((4 + ns, 4 + ns))
-    rhs = np.zeros(4 + ns)
-    sol = np.zeros(4 + ns)
+    D_inv, D_inv_G, D_inv_E, BD_inv, BD_inv_G, BD_inv_E, n_E = elimination
+    q_s, new_s = np.zeros(ns), np.zeros(ns)
+    small4, rhs4, mu = np.zeros((4, 4)), np.zeros(4), np.zeros(4)
     m0 = np.zeros(4)
     for step in range(1, n_steps + 1):
         t = step * dt
@@ -483,34 +493,38 @@ def newmark_loop(model, dt, speed, x_wheels0, n_steps, length, k,
                          + c_ww[w] * (rd[w] - phi_vh) - cv + k_ww[w] * r[w])
                 for j in range(ns):
                     b_s[j] -= kv_sw[j, w] * r[w] + cv_sw[j, w] * (rd[w] - phi_vh)
-        # ---------------- small dense system in (μ, u_s)
+        # ---------------- the 4×4 system in μ left after eliminating the vehicle (eliminate_vehicle)
+        _matvec(D_inv, b_s, q_s)
         for i in range(4):
-            rhs[i] = m0[i]
-            for j in range(4 + ns):
-                small[i, j] = 0.0
-            small[i, i] = 1.0
+            acc = m0[i]
             for d in range(3):
-                rhs[i] += A[i, d] * PY[d * 4 + i, 0]
-                for j in range(4):
-                    small[i, j] += A[i, d] * PY[d * 4 + i, 1 + j]
+                acc += A[i, d] * PY[d * 4 + i, 0]
             for j in range(ns):
-                small[i, 4 + j] = -B[i, j]
-        for a_ in range(ns):
-            acc = b_s[a_]
-            for p in range(12):
-                acc -= E[a_, p] * PY[p, 0]
-            rhs[4 + a_] = acc
+                acc += BD_inv[i, j] * b_s[j]
+            for p in range(n_E):
+                acc -= BD_inv_E[i, p] * PY[p, 0]
+            rhs4[i] = acc
             for j in range(4):
-                acc = G[a_, j]
-                for p in range(12):
-                    acc -= E[a_, p] * PY[p, 1 + j]
-                small[4 + a_, j] = acc
-            for j in range(ns):
-                small[4 + a_, 4 + j] = D[a_, j]
-        _solve_small(small, rhs, sol)
+                acc = BD_inv_G[i, j] + (1.0 if i == j else 0.0)
+                for d in range(3):
+                    acc += A[i, d] * PY[d * 4 + i, 1 + j]
+                for p in range(n_E):
+                    acc -= BD_inv_E[i, p] * PY[p, 1 + j]
+                small4[i, j] = acc
+        _solve_small(small4, rhs4, mu)
+        for a_ in range(ns):
+            acc = q_s[a_]
+            for p in range(n_E):
+                acc -= D_inv_E[a_, p] * PY[p, 0]
+            for j in range(4):
+                g = D_inv_G[a_, j]
+                for p in range(n_E):
+                    g -= D_inv_E[a_, p] * PY[p, 1 + j]
+                acc -= g * mu[j]
+            new_s[a_] = acc
         # ---------------- back-substitution and Newmark updates
         for i in range(nz):
-            new_z[i] = YT[0, i] - YT[1, i] * sol[0] - YT[2, i] * sol[1] - YT[3, i] * sol[2] - YT[4, i] * sol[3]
+            new_z[i] = YT[0, i] - YT[1, i] * mu[0] - YT[2, i] * mu[1] - YT[3, i] * mu[2] - YT[4, i] * mu[3]
         _sleeper_values(smap, new_z, ys_new, ze, zo, ve, vo)
         for i in range(n_sl):
             e_f[i] = kp_eff * ys_new[i]
@@ -525,14 +539,14 @@ def newmark_loop(model, dt, speed, x_wheels0, n_steps, length, k,
             out_f[step, nf + i] = -(ksg * u_f[n_sl + i] + csg * v_f[n_sl + i])
         _newmark_update(new_z, u_z, v_z, a_z, am, ac, c4)
         _newmark_update(ys_new, ys_u, ys_v, ys_a, am, ac, c4)
-        _newmark_update(sol[4:], u_s, v_s, a_s, am, ac, c4)
+        _newmark_update(new_s, u_s, v_s, a_s, am, ac, c4)
         # ---------------- record
         out_z[step] = u_z
         out_s[step] = u_s
         worst = 0.0
         for w in range(4):
-            out_mu[step, w] = sol[w]
-            under = PY[w, 0] - PY[w, 1] * sol[0] - PY[w, 2] * sol[1] - PY[w, 3] * sol[2] - PY[w, 4] * sol[3]
+            out_mu[step, w] = mu[w]
+            under = PY[w, 0] - PY[w, 1] * mu[0] - PY[w, 2] * mu[1] - PY[w, 3] * mu[2] - PY[w, 4] * mu[3]
             out_under[step, w] = under
             worst = max(worst, abs(under))
         for i in range(ns):

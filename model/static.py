@@ -8,6 +8,7 @@ import numpy as np
 
 from . import contact
 from . import foundation as fnd
+from .chain import solve_with_chain
 from .parameters import Scenario
 from .system import System, build_system
 from .vehicle import WHEELS, wheel_positions
@@ -80,7 +81,7 @@ def static_solution(scenario: Scenario, x_car_m: float | None = None, irregulari
     model = scenario.run.model if model is None else model
     if model == 1:
         M, C, K = system.full_matrices(x_w)
-        q = np.linalg.solve(K, system.gravity_load + system.contact_irregularity_load(x_w, r))
+        q = solve_with_chain(K, system.gravity_load + system.contact_irregularity_load(x_w, r), system.n_sleepers)
         a = system.contact_vectors(x_w)
         force = scenario.vehicle.contact_stiffness_N_m * (a @ q + r)
     else:
@@ -88,7 +89,8 @@ def static_solution(scenario: Scenario, x_car_m: float | None = None, irregulari
         keep = contact.kept_dofs(system)
         W = contact.wheel_rows(system, x_w)
         K_red = contact.project(K, keep, W, W)
-        q_red = np.linalg.solve(K_red, contact.reduced_load(system, x_w, system.gravity_load, r, 0 * r, 0 * r))
+        q_red = solve_with_chain(K_red, contact.reduced_load(system, x_w, system.gravity_load, r, 0 * r, 0 * r),
+                                 system.n_sleepers)
         q = contact.expand(system, q_red, x_w, r)
         # constraint force from each wheel's own equation: P = M_w g + (K q)_w − F_w without M ÿ
         w = list(WHEELS)

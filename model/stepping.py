@@ -25,6 +25,7 @@ import numba
 import numpy as np
 import scipy.linalg as sla
 
+from .chain import chain_factor, chain_parts, chain_solve, sleeper_compliance
 from .system import System
 from .vehicle import WHEELS
 
@@ -40,7 +41,7 @@ class Stepper:
     rail_mass_diag: np.ndarray
     rail_load: np.ndarray            # F_z (gravity)
     sleeper_map: tuple               # Φ_s split by symmetry for the loop: see sleeper_map
-    chain_solve: tuple               # S_ff in chain form, factorized: see chain_factor
+    chain_factors: tuple             # S_ff in chain form, factorized (chain.chain_factor)
     chain_damping: tuple             # C_f in chain form (ss, sb, bb, bb_off), for C v̂
     foundation_mass: np.ndarray      # (2N,) [sleepers, ballast]
     foundation_load: np.ndarray
@@ -60,7 +61,7 @@ class Stepper:
     def loop_operators(self) -> tuple:
         """The operators in the order `newmark_loop` takes them."""
         return (self.H_blocks, self.H_index, self.rail_mass_diag, self.rail_load, self.sleeper_map,
-                self.chain_solve, self.chain_damping, self.foundation_mass, self.foundation_load,
+                self.chain_factors, self.chain_damping, self.foundation_mass, self.foundation_load,
                 self.pad_stiffness_eff, self.pad_damping, self.subgrade_stiffness, self.subgrade_damping,
                 self.vehicle_elimination, self.small_mass, self.small_damping, self.small_load, self.A,
                 self.wheel_coupling)
@@ -101,34 +102,6 @@ def sleeper_map(Phi: np.ndarray, index: tuple) -> tuple:
             np.ascontiguousarray(Po.T), even, odd)
 
 
-def chain_parts(S: np.ndarray, n: int) -> tuple[np.ndarray, ...]:
-    """(ss, sb, bb, bb_off): the diagonals of a foundation matrix on [y_s, y_bl] whose only
-    couplings are sleeper i – block i and block i – block i ± 1 (checked)."""
-    i = np.arange(n)
-    ss, sb, bb = S[i, i], S[i, n + i], S[n + i, n + i]
-    bb_off = S[n + i[:-1], n + i[1:]]
-    rebuilt = np.zeros_like(S)
-    rebuilt[i, i], rebuilt[n + i, n + i] = ss, bb
-    rebuilt[i, n + i] = rebuilt[n + i, i] = sb
-    rebuilt[n + i[:-1], n + i[1:]] = rebuilt[n + i[1:], n + i[:-1]] = bb_off
-    if not np.allclose(rebuilt, S, rtol=0, atol=1e-12 * np.abs(S).max()):
-        raise ValueError("foundation matrix is not a sleeper–ballast chain")
-    return ss, sb, bb, bb_off
-
-
-def chain_factor(S: np.ndarray, n: int) -> tuple[np.ndarray, ...]:
-    """Factor a chain matrix for `_chain_solve`: sleepers eliminated block by block, leaving a
-    symmetric tridiagonal system in the ballast, factorized by the Thomas recurrence."""
-    ss, sb, bb, off = chain_parts(S, n)
-    diag = bb - sb**2 / ss
-    m, d = np.zeros(n), np.zeros(n)
-    d[0] = diag[0]
-    for j in range(1, n):
-        m[j] = off[j - 1] / d[j - 1]
-        d[j] = diag[j] - m[j] * off[j - 1]
-    return 1.0 / ss, sb, np.append(off, 0.0), m, 1.0 / d
-
-
 def eliminate_vehicle(D: np.ndarray, B: np.ndarray, G: np.ndarray, E: np.ndarray) -> tuple:
     """The vehicle block D is the same at every step, so it is eliminated once.
 
@@ -154,7 +127,7 @@ def build_stepper(system: System, dt_s: float, model: int) -> Stepper:
     S_ff = system.foundation_stiffness + am * np.diag(system.foundation_mass) + ac * system.foundation_damping
     S_ff[np.arange(n_s), np.arange(n_s)] += kp_eff
     chain = chain_factor(S_ff, n_s)
-    G_ss = _sleeper_compliance(chain)                                   # (S_ff⁻¹)_ss, once
+    G_ss = sleeper_compliance(chain)                                   # (S_ff⁻¹)_ss, once
     Phi = system.sleeper_basis
     S_cond = (system.rail_stiffness + am * system.rail_mass + kp_eff * Phi.T @ Phi
               - kp_eff**2 * Phi.T @ G_ss @ Phi)
@@ -190,7 +163,7 @@ def build_stepper(system: System, dt_s: float, model: int) -> Stepper:
     return Stepper(
         model=model, dt_s=float(dt_s), speed_m_s=speed, H_blocks=H_blocks, H_index=H_index,
         rail_mass_diag=np.diag(system.rail_mass).copy(), rail_load=system.gravity_load[system.rail].copy(),
-        sleeper_map=sleeper_map(Phi, H_index), chain_solve=chain,
+        sleeper_map=sleeper_map(Phi, H_index), chain_factors=chain,
         chain_damping=chain_parts(system.foundation_damping, n_s),
         foundation_mass=system.foundation_mass.copy(), foundation_load=system.gravity_load[system.foundation].copy(),
         pad_stiffness_eff=kp_eff, pad_damping=f.pad_damping_N_s_m,
@@ -229,43 +202,25 @@ def _probes(x, length, k, out, w):
 @numba.njit(cache=True, fastmath=True, nogil=True)
 def _foundation_rhs(u, v, a, ys_u, ys_v, am, ac, c4, c_ss, c_sb, c_bb, c_off, m_f, f_f, cp, vh, b, pad_v):
     """b = F + M â + C v̂ for the foundation (chain damping C_f, pads' damping on the sleeper side)
-    and the pads' relative velocity v̂_rail(x_i) − v̂_s,i, in one pass over the sleepers."""
+    and the pads' relative velocity v̂_rail(x_i) − v̂_s,i; branch-free loops that vectorize."""
     n = ys_u.shape[0]
     for i in range(2 * n):
         vh[i] = ac * u[i] + v[i]
+        b[i] = f_f[i] + m_f[i] * (am * u[i] + c4 * v[i] + a[i])
     for i in range(n):
-        s, k = i, n + i
-        vs, vb = vh[s], vh[k]
-        pad_v[i] = ac * ys_u[i] + ys_v[i] - vs
-        b[s] = (f_f[s] + m_f[s] * (am * u[s] + c4 * v[s] + a[s]) + c_ss[i] * vs + c_sb[i] * vb
-                - cp * pad_v[i])
-        chain = c_sb[i] * vs + c_bb[i] * vb
-        if i > 0:
-            chain += c_off[i - 1] * vh[k - 1]
-        if i < n - 1:
-            chain += c_off[i] * vh[k + 1]
-        b[k] = f_f[k] + m_f[k] * (am * u[k] + c4 * v[k] + a[k]) + chain
-
-
-@numba.njit(cache=True, fastmath=True, nogil=True)
-def _chain_solve(inv_ss, sb, off, m, inv_d, r, x):
-    """Solve S x = r with the factors of `chain_factor` (layout [sleepers, ballast])."""
-    n = inv_ss.shape[0]
-    for i in range(n):                       # eliminate the sleepers
-        x[n + i] = r[n + i] - sb[i] * inv_ss[i] * r[i]
-    for i in range(1, n):                    # Thomas: forward
-        x[n + i] -= m[i] * x[n + i - 1]
-    x[2 * n - 1] *= inv_d[n - 1]
-    for i in range(n - 2, -1, -1):           # and back
-        x[n + i] = (x[n + i] - off[i] * x[n + i + 1]) * inv_d[i]
-    for i in range(n):
-        x[i] = (r[i] - sb[i] * x[n + i]) * inv_ss[i]
+        pad_v[i] = ac * ys_u[i] + ys_v[i] - vh[i]
+        b[i] += c_ss[i] * vh[i] + c_sb[i] * vh[n + i] - cp * pad_v[i]
+        b[n + i] += c_sb[i] * vh[i] + c_bb[i] * vh[n + i]
+    for i in range(n - 1):                   # ballast shear damping, block i – block i + 1
+        b[n + i] += c_off[i] * vh[n + i + 1]
+    for i in range(1, n):
+        b[n + i] += c_off[i - 1] * vh[n + i - 1]
 
 
 @numba.njit(cache=True, fastmath=True, nogil=True)
 def _matvec(A, x, y):
     """y = A x: BLAS for large matrices, a plain loop for small ones (where a BLAS call costs more)."""
-    if A.shape[0] * A.shape[1] >= 1024:
+    if A.shape[0] * A.shape[1] >= 4096:
         np.dot(A, x, y)
         return
     for i in range(A.shape[0]):
@@ -301,19 +256,18 @@ def _row_dots(P, YT, out):
 
 
 @numba.njit(cache=True, fastmath=True, nogil=True)
-def _sleeper_compliance(chain):
-    """(S_ff⁻¹)_ss: sleeper displacements under unit loads on each sleeper, by N chain solves."""
-    inv_ss, sb, off, m, inv_d = chain
-    n = inv_ss.shape[0]
-    out = np.zeros((n, n))
-    r = np.zeros(2 * n)
-    x = np.zeros(2 * n)
-    for j in range(n):
-        r[j] = 1.0
-        _chain_solve(inv_ss, sb, off, m, inv_d, r, x)
-        out[:, j] = x[:n]
-        r[j] = 0.0
-    return out
+def _columns_times(AT, x, y):
+    """y = A x with A stored transposed (AT = Aᵀ, contiguous rows): a sum of contiguous axpys,
+    which vectorizes (BLAS only pays for large A)."""
+    if AT.shape[0] * AT.shape[1] >= 4096:
+        np.dot(x, AT, y)
+        return
+    for i in range(y.shape[0]):
+        y[i] = 0.0
+    for j in range(AT.shape[0]):
+        xj = x[j]
+        for i in range(AT.shape[1]):
+            y[i] += AT[j, i] * xj
 
 
 @numba.njit(cache=True, fastmath=True, nogil=True)
@@ -321,15 +275,15 @@ def _sleeper_values(smap, z, ys, ze, zo, ve, vo):
     """ys = Φ_s z (rail displacement at the sleepers), using the mirror symmetry when present."""
     half, Pe, Po, PeT, PoT, ie, io = smap
     if half == 0:
-        _matvec(Pe, z, ys)
+        _columns_times(PeT, z, ys)
         return
     n = ys.shape[0]
     for i in range(ie.shape[0]):
         ze[i] = z[ie[i]]
     for i in range(io.shape[0]):
         zo[i] = z[io[i]]
-    _matvec(Pe, ze, ve)
-    _matvec(Po, zo, vo)
+    _columns_times(PeT, ze, ve)
+    _columns_times(PoT, zo, vo)
     for i in range(half):
         ys[i] = ve[i] + vo[i]
         ys[n - 1 - i] = ve[i] - vo[i]
@@ -444,7 +398,7 @@ def newmark_loop(model, dt, speed, x_wheels0, n_steps, length, k,
             vh_z[i] = ac * u_z[i] + v_z[i]
         _foundation_rhs(u_f, v_f, a_f, ys_u, ys_v, am, ac, c4, c_ss, c_sb, c_bb, c_off, m_f, f_f, cp, vh_f,
                         b_f, pad_v)
-        _chain_solve(inv_ss, sb, off, mth, inv_d, b_f, w_f)
+        chain_solve(inv_ss, sb, off, mth, inv_d, b_f, w_f)
         for i in range(n_sl):
             pad_v[i] = cp * pad_v[i] + kp_eff * w_f[i]
         _sleeper_loads(smap, pad_v, bz, pe, po, ze, zo)
@@ -529,7 +483,7 @@ def newmark_loop(model, dt, speed, x_wheels0, n_steps, length, k,
         for i in range(n_sl):
             e_f[i] = kp_eff * ys_new[i]
             e_f[n_sl + i] = 0.0
-        _chain_solve(inv_ss, sb, off, mth, inv_d, e_f, tmp_f)
+        chain_solve(inv_ss, sb, off, mth, inv_d, e_f, tmp_f)
         for i in range(nf):
             new_f[i] = w_f[i] + tmp_f[i]
         _newmark_update(new_f, u_f, v_f, a_f, am, ac, c4)

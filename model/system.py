@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -83,10 +84,10 @@ class System:
         return a
 
     # ------------------------------------------------------------------ global matrices (reference route)
-    def full_matrices(self, x_wheels_m, contact_stiffness_N_m: float | None = None):
-        """Dense (M, C, K) of Model 1 with the wheels at `x_wheels_m`."""
+    @cached_property
+    def track_matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Dense (M, C, K) of everything but the contacts: constant, so assembled once per System."""
         f = self.scenario.foundation
-        kw = self.scenario.vehicle.contact_stiffness_N_m if contact_stiffness_N_m is None else contact_stiffness_N_m
         n = self.n_dofs
         M, C, K = (np.zeros((n, n)) for _ in range(3))
         v, r, fd = slice(0, 10), self.rail, self.foundation
@@ -98,11 +99,21 @@ class System:
         K[v, v] = self.vehicle_stiffness
         K[r, r] = self.rail_stiffness
         K[fd, fd] = self.foundation_stiffness
-        pads = self.pad_vectors()
-        C += assemble(pads, f.pad_damping_N_s_m, n)
-        K += assemble(pads, f.pad_stiffness_N_m, n)
-        K += assemble(self.contact_vectors(x_wheels_m), kw, n)
+        pads = assemble(self.pad_vectors(), 1.0, n)            # the same vectors for springs and dampers
+        C += f.pad_damping_N_s_m * pads
+        K += f.pad_stiffness_N_m * pads
+        for matrix in (M, C, K):
+            matrix.flags.writeable = False
         return M, C, K
+
+    def full_matrices(self, x_wheels_m, contact_stiffness_N_m: float | None = None):
+        """Dense (M, C, K) of Model 1 with the wheels at `x_wheels_m`.
+
+        M and C do not depend on the wheels: they are the shared, read-only `track_matrices`;
+        K is a new array (the contact springs added to the track's)."""
+        kw = self.scenario.vehicle.contact_stiffness_N_m if contact_stiffness_N_m is None else contact_stiffness_N_m
+        M, C, K = self.track_matrices
+        return M, C, K + assemble(self.contact_vectors(x_wheels_m), kw, self.n_dofs)
 
     def contact_irregularity_load(self, x_wheels_m, irregularity_m, contact_stiffness_N_m=None) -> np.ndarray:
         """−K_w Σ a_i r_i: the irregularity r_i enters the contact compression a_iᵀq + r_i."""

@@ -25,9 +25,12 @@ import numba
 import numpy as np
 import scipy.linalg as sla
 
-from .chain import chain_factor, chain_parts, chain_solve, sleeper_compliance
+from .chain import chain_factor, chain_parts, chain_solve, chain_solve_rows, sleeper_compliance
 from .system import System
 from .vehicle import WHEELS
+
+DENSE_FOUNDATION_MAX_RAIL_COORDS = 40   # above this Q costs more per step than a chain solve (measured)
+
 
 @dataclass(frozen=True)
 class Stepper:
@@ -37,10 +40,12 @@ class Stepper:
     dt_s: float
     speed_m_s: float
     H_blocks: tuple                  # condensed rail inverse H as diagonal blocks (see split_by_symmetry)
-    H_index: tuple                   # the rail coordinates of each block
-    rail_mass_diag: np.ndarray
-    rail_load: np.ndarray            # F_z (gravity)
+    rail_order: np.ndarray           # the loop's order of the rail coordinates: the blocks' one after the other
+    probe_position: np.ndarray       # where basis function j sits in that order
+    rail_mass_diag: np.ndarray       # in the loop's order
+    rail_load: np.ndarray            # F_z (gravity), in the loop's order
     sleeper_map: tuple               # Φ_s split by symmetry for the loop: see sleeper_map
+    rail_to_foundation: tuple        # [Φ_s; Q_s; Q_b] likewise when the dense route is used, else sleeper_map
     chain_factors: tuple             # S_ff in chain form, factorized (chain.chain_factor)
     chain_damping: tuple             # C_f in chain form (ss, sb, bb, bb_off), for C v̂
     foundation_mass: np.ndarray      # (2N,) [sleepers, ballast]
@@ -60,7 +65,8 @@ class Stepper:
 
     def loop_operators(self) -> tuple:
         """The operators in the order `newmark_loop` takes them."""
-        return (self.H_blocks, self.H_index, self.rail_mass_diag, self.rail_load, self.sleeper_map,
+        return (self.H_blocks, self.rail_order, self.probe_position, self.rail_mass_diag, self.rail_load,
+                self.sleeper_map, self.rail_to_foundation,
                 self.chain_factors, self.chain_damping, self.foundation_mass, self.foundation_load,
                 self.pad_stiffness_eff, self.pad_damping, self.subgrade_stiffness, self.subgrade_damping,
                 self.vehicle_elimination, self.small_mass, self.small_damping, self.small_load, self.A,
@@ -73,33 +79,46 @@ def split_by_symmetry(H: np.ndarray, k: int):
     Under x → l − x the basis functions 1 and cos κ_n x are even and f and sin κ_n x odd; with
     sleepers at (i − ½)·l_s filling the rail, the track is symmetric, so H does not couple the two
     sets and each step needs two half-size products instead of one full one. Otherwise (a sleeper
-    spacing that does not divide the rail) H stays whole.
+    spacing that does not divide the rail) H stays whole. Returns ((H_even, H_odd), order) with
+    `order` the rail coordinates of the blocks one after the other.
     """
     even = np.concatenate([[0], np.arange(2 + k, 2 + 2 * k)])
     odd = np.concatenate([[1], np.arange(2, 2 + k)])
     if np.abs(H[np.ix_(even, odd)]).max() <= 1e-13 * np.abs(H).max():
         return ((np.ascontiguousarray(H[np.ix_(even, even)]), np.ascontiguousarray(H[np.ix_(odd, odd)])),
-                (even, odd))
-    return (np.ascontiguousarray(H), np.zeros((0, 0))), (np.arange(2 + 2 * k), np.zeros(0, dtype=np.int64))
+                np.concatenate([even, odd]))
+    return (np.ascontiguousarray(H), np.zeros((0, 0))), np.arange(2 + 2 * k)
 
 
-def sleeper_map(Phi: np.ndarray, index: tuple) -> tuple:
-    """Φ_s in the form the loop multiplies with: (half, Pe, Po, PeT, PoT, ie, io).
+def sleeper_map(blocks_T: np.ndarray, n_sleepers: int, n_even: int) -> tuple:
+    """Maps from the rail coordinates (loop order) to values at the sleepers, in the form the loop
+    multiplies with: (half, even part, odd part).
 
-    When H splits (the track is symmetric), an even function has equal values at mirrored
-    sleepers i and N−1−i and an odd one opposite values, so Φ_s z and Φ_sᵀp need only the first
-    ⌈N/2⌉ sleepers' rows of the even and odd columns: half the work. Otherwise `half` is 0 and Pe
-    is the whole Φ_s.
+    `blocks_T` is (n_z, n_blocks·N): the transposes of n_blocks maps (N, n_z) side by side, each
+    giving one value per sleeper (Φ_s: the rail at the sleepers; Q_s, Q_b below). When H splits
+    (the track is symmetric) an even function of x has equal values at mirrored sleepers i and
+    N−1−i and an odd one opposite values, so only the first half = ⌈N/2⌉ sleepers' rows of the
+    even and odd columns are kept. Otherwise half is 0 and the even part is the whole map.
     """
-    even, odd = index
+    n_z = blocks_T.shape[0]
+    if n_even == n_z:
+        return 0, np.ascontiguousarray(blocks_T), np.zeros((0, 0))
+    half = (n_sleepers + 1) // 2
+    cols = (np.arange(blocks_T.shape[1] // n_sleepers)[:, None] * n_sleepers + np.arange(half)).ravel()
+    return half, np.ascontiguousarray(blocks_T[:n_even, cols]), np.ascontiguousarray(blocks_T[n_even:, cols])
+
+
+def foundation_response_map(chain: tuple, Phi: np.ndarray, kp_eff: float) -> np.ndarray:
+    """(Q_s; Q_b)ᵀ, (n_z, 2N): the foundation's displacement answer to the rail, Q = k_p S_ff⁻¹ E_s Φ_s.
+
+    Each step the foundation moves by S_ff⁻¹ k_p E_s y_s with y_s = Φ_s z the rail at the
+    sleepers; for a short rail basis the dense Q is cheaper than a second chain solve (the
+    recurrences are sequential, a product with Q is not).
+    """
     n = Phi.shape[0]
-    if odd.shape[0] == 0:
-        return (0, np.ascontiguousarray(Phi), np.zeros((0, 0)), np.ascontiguousarray(Phi.T), np.zeros((0, 0)),
-                even, odd)
-    half = (n + 1) // 2
-    Pe, Po = Phi[:half][:, even], Phi[:half][:, odd]
-    return (half, np.ascontiguousarray(Pe), np.ascontiguousarray(Po), np.ascontiguousarray(Pe.T),
-            np.ascontiguousarray(Po.T), even, odd)
+    loads = np.zeros((Phi.shape[1], 2 * n))
+    loads[:, :n] = kp_eff * Phi.T
+    return chain_solve_rows(chain, loads)
 
 
 def eliminate_vehicle(D: np.ndarray, B: np.ndarray, G: np.ndarray, E: np.ndarray) -> tuple:
@@ -116,8 +135,12 @@ def eliminate_vehicle(D: np.ndarray, B: np.ndarray, G: np.ndarray, E: np.ndarray
     return tuple(np.ascontiguousarray(x) for x in (D_inv, D_inv @ G, D_inv @ E, BD, BD @ G, BD @ E)) + (n_E,)
 
 
-def build_stepper(system: System, dt_s: float, model: int) -> Stepper:
-    """Precompute the condensed rail inverse and the small system for steps of `dt_s`."""
+def build_stepper(system: System, dt_s: float, model: int, dense_foundation: bool | None = None) -> Stepper:
+    """Precompute the condensed rail inverse and the small system for steps of `dt_s`.
+
+    `dense_foundation`: the foundation's answer to the rail by the dense map Q (see
+    foundation_response_map) rather than a second chain solve; by default when the rail has at
+    most DENSE_FOUNDATION_MAX_RAIL_COORDS coordinates (both routes are exact)."""
     sc = system.scenario
     f, v = sc.foundation, sc.vehicle
     am, ac = 4.0 / dt_s**2, 2.0 / dt_s
@@ -132,7 +155,11 @@ def build_stepper(system: System, dt_s: float, model: int) -> Stepper:
     S_cond = (system.rail_stiffness + am * system.rail_mass + kp_eff * Phi.T @ Phi
               - kp_eff**2 * Phi.T @ G_ss @ Phi)
     H = sla.cho_solve(sla.cho_factor(S_cond), np.eye(system.n_rail))
-    H_blocks, H_index = split_by_symmetry(0.5 * (H + H.T), sc.rail.n_harmonics)
+    H_blocks, order = split_by_symmetry(0.5 * (H + H.T), sc.rail.n_harmonics)
+    n_even = H_blocks[0].shape[0]
+    Phi_T = np.ascontiguousarray(Phi[:, order].T)
+    if dense_foundation is None:
+        dense_foundation = system.n_rail <= DENSE_FOUNDATION_MAX_RAIL_COORDS
     # ---- vehicle: the small system
     Kv, Cv, Mv = system.vehicle_stiffness, system.vehicle_damping, system.vehicle_mass
     Fv = system.gravity_load[:10]
@@ -161,9 +188,12 @@ def build_stepper(system: System, dt_s: float, model: int) -> Stepper:
         coupling = tuple(np.ascontiguousarray(a) for a in (Kv[s, w], Cv[s, w], Cv[np.ix_(w, range(6))],
                                                            kww, cww, mw, Fv[w]))
     return Stepper(
-        model=model, dt_s=float(dt_s), speed_m_s=speed, H_blocks=H_blocks, H_index=H_index,
-        rail_mass_diag=np.diag(system.rail_mass).copy(), rail_load=system.gravity_load[system.rail].copy(),
-        sleeper_map=sleeper_map(Phi, H_index), chain_factors=chain,
+        model=model, dt_s=float(dt_s), speed_m_s=speed, H_blocks=H_blocks, rail_order=order,
+        probe_position=np.argsort(order), rail_mass_diag=np.ascontiguousarray(np.diag(system.rail_mass)[order]),
+        rail_load=np.ascontiguousarray(system.gravity_load[system.rail][order]),
+        sleeper_map=sleeper_map(Phi_T, n_s, n_even), chain_factors=chain,
+        rail_to_foundation=(sleeper_map(np.hstack([Phi_T, foundation_response_map(chain, Phi[:, order], kp_eff)]),
+                                        n_s, n_even) if dense_foundation else sleeper_map(Phi_T, n_s, n_even)),
         chain_damping=chain_parts(system.foundation_damping, n_s),
         foundation_mass=system.foundation_mass.copy(), foundation_load=system.gravity_load[system.foundation].copy(),
         pad_stiffness_eff=kp_eff, pad_damping=f.pad_damping_N_s_m,
@@ -176,9 +206,9 @@ def build_stepper(system: System, dt_s: float, model: int) -> Stepper:
 
 # ====================================================================== compiled kernels
 @numba.njit(cache=True, fastmath=True, nogil=True)
-def _probes(x, length, k, out, w):
-    """φ(x), φ'(x), φ''(x) into rows w, 4 + w, 8 + w of out (basis order of rail_basis.py),
-    by angle recurrence."""
+def _probes(x, length, k, pos, out, w):
+    """φ(x), φ'(x), φ''(x) into rows w, 4 + w, 8 + w of out, basis function j (order of
+    rail_basis.py) at column pos[j] (the loop's rail order); sines and cosines by angle recurrence."""
     kappa1 = 2.0 * np.pi / length
     c1, s1 = np.cos(kappa1 * x), np.sin(kappa1 * x)
     c, s = 1.0, 0.0
@@ -189,32 +219,16 @@ def _probes(x, length, k, out, w):
         c, s = c * c1 - s * s1, s * c1 + c * s1
         kap = kappa1 * n
         a = 1.0 / (np.pi * n)
-        out[w, 1 + n], out[w, 1 + k + n] = s, c
-        out[4 + w, 1 + n], out[4 + w, 1 + k + n] = kap * c, -kap * s
-        out[8 + w, 1 + n], out[8 + w, 1 + k + n] = -kap * kap * s, -kap * kap * c
+        js, jc = pos[1 + n], pos[1 + k + n]
+        out[w, js], out[w, jc] = s, c
+        out[4 + w, js], out[4 + w, jc] = kap * c, -kap * s
+        out[8 + w, js], out[8 + w, jc] = -kap * kap * s, -kap * kap * c
         f0 += a * s
         f1 += a * kap * c
         f2 -= a * kap * kap * s
-    out[w, 0], out[4 + w, 0], out[8 + w, 0] = 1.0, 0.0, 0.0
-    out[w, 1], out[4 + w, 1], out[8 + w, 1] = f0, f1, f2
-
-
-@numba.njit(cache=True, fastmath=True, nogil=True)
-def _foundation_rhs(u, v, a, ys_u, ys_v, am, ac, c4, c_ss, c_sb, c_bb, c_off, m_f, f_f, cp, vh, b, pad_v):
-    """b = F + M â + C v̂ for the foundation (chain damping C_f, pads' damping on the sleeper side)
-    and the pads' relative velocity v̂_rail(x_i) − v̂_s,i; branch-free loops that vectorize."""
-    n = ys_u.shape[0]
-    for i in range(2 * n):
-        vh[i] = ac * u[i] + v[i]
-        b[i] = f_f[i] + m_f[i] * (am * u[i] + c4 * v[i] + a[i])
-    for i in range(n):
-        pad_v[i] = ac * ys_u[i] + ys_v[i] - vh[i]
-        b[i] += c_ss[i] * vh[i] + c_sb[i] * vh[n + i] - cp * pad_v[i]
-        b[n + i] += c_sb[i] * vh[i] + c_bb[i] * vh[n + i]
-    for i in range(n - 1):                   # ballast shear damping, block i – block i + 1
-        b[n + i] += c_off[i] * vh[n + i + 1]
-    for i in range(1, n):
-        b[n + i] += c_off[i - 1] * vh[n + i - 1]
+    j0, j1 = pos[0], pos[1]
+    out[w, j0], out[4 + w, j0], out[8 + w, j0] = 1.0, 0.0, 0.0
+    out[w, j1], out[4 + w, j1], out[8 + w, j1] = f0, f1, f2
 
 
 @numba.njit(cache=True, fastmath=True, nogil=True)
@@ -258,57 +272,126 @@ def _row_dots(P, YT, out):
 @numba.njit(cache=True, fastmath=True, nogil=True)
 def _columns_times(AT, x, y):
     """y = A x with A stored transposed (AT = Aᵀ, contiguous rows): a sum of contiguous axpys,
-    which vectorizes (BLAS only pays for large A)."""
-    if AT.shape[0] * AT.shape[1] >= 4096:
+    four rows of AT per pass over y so that y is loaded and stored a quarter as often (BLAS
+    only pays for large A)."""
+    m, n = AT.shape
+    if m * n >= 4096:
         np.dot(x, AT, y)
         return
-    for i in range(y.shape[0]):
+    for i in range(n):
         y[i] = 0.0
-    for j in range(AT.shape[0]):
-        xj = x[j]
-        for i in range(AT.shape[1]):
-            y[i] += AT[j, i] * xj
+    j = 0
+    while j + 4 <= m:
+        x0, x1, x2, x3 = x[j], x[j + 1], x[j + 2], x[j + 3]
+        a0, a1, a2, a3 = AT[j], AT[j + 1], AT[j + 2], AT[j + 3]
+        for i in range(n):
+            y[i] += a0[i] * x0 + a1[i] * x1 + a2[i] * x2 + a3[i] * x3
+        j += 4
+    while j < m:
+        xj, a = x[j], AT[j]
+        for i in range(n):
+            y[i] += a[i] * xj
+        j += 1
 
 
 @numba.njit(cache=True, fastmath=True, nogil=True)
-def _sleeper_values(smap, z, ys, ze, zo, ve, vo):
-    """ys = Φ_s z (rail displacement at the sleepers), using the mirror symmetry when present."""
-    half, Pe, Po, PeT, PoT, ie, io = smap
+def _advance(u_new, u, vh, ah, ac2, c4):
+    """Average-acceleration update in predictor form, in place: with v̂ = (2/dt) u + v and
+    â = (4/dt²) u + (4/dt) v + a (what the next step's right-hand side needs), the rule
+    v_{n+1} = (2/dt)(u_{n+1} − u_n) − v_n, a_{n+1} = (4/dt²)(u_{n+1} − u_n) − (4/dt) v_n − a_n
+    becomes v̂_{n+1} = (4/dt) u_{n+1} − v̂_n and â_{n+1} = (4/dt) v̂_{n+1} − â_n."""
+    for i in range(u.shape[0]):
+        u[i] = u_new[i]
+        vh[i] = ac2 * u_new[i] - vh[i]
+        ah[i] = c4 * vh[i] - ah[i]
+
+
+@numba.njit(cache=True, fastmath=True, nogil=True)
+def _to_predictors(u, v, a, am, ac, c4):
+    """(u, v, a) → (u, v̂, â) in place (see _advance)."""
+    for i in range(u.shape[0]):
+        a[i] = am * u[i] + c4 * v[i] + a[i]
+        v[i] = ac * u[i] + v[i]
+
+
+@numba.njit(cache=True, fastmath=True, nogil=True)
+def _from_predictors(u, vh, ah, am, ac, c4):
+    """(u, v̂, â) → (u, v, a) in place."""
+    for i in range(u.shape[0]):
+        vh[i] = vh[i] - ac * u[i]
+        ah[i] = ah[i] - am * u[i] - c4 * vh[i]
+
+
+@numba.njit(cache=True, fastmath=True, nogil=True)
+def _sleeper_values(half, PeT, PoT, z, out, ve, vo):
+    """out = the maps of `sleeper_map` applied to z (loop rail order [even, odd]), block after
+    block of N sleeper values; with the mirror symmetry only the first half rows are computed."""
     if half == 0:
-        _columns_times(PeT, z, ys)
+        _columns_times(PeT, z, out)
         return
-    n = ys.shape[0]
-    for i in range(ie.shape[0]):
-        ze[i] = z[ie[i]]
-    for i in range(io.shape[0]):
-        zo[i] = z[io[i]]
-    _columns_times(PeT, ze, ve)
-    _columns_times(PoT, zo, vo)
-    for i in range(half):
-        ys[i] = ve[i] + vo[i]
-        ys[n - 1 - i] = ve[i] - vo[i]
+    ne = PeT.shape[0]
+    n = out.shape[0] // (PeT.shape[1] // half)
+    m = PeT.shape[1]
+    _columns_times(PeT, z[:ne], ve[:m])
+    _columns_times(PoT, z[ne:], vo[:m])
+    for b in range(m // half):
+        o, e, d = out[b * n:(b + 1) * n], ve[b * half:(b + 1) * half], vo[b * half:(b + 1) * half]
+        for i in range(half):
+            o[i] = e[i] + d[i]
+        for i in range(half):             # a loop of its own: the mirrored stores then vectorize
+            o[n - 1 - i] = e[i] - d[i]
 
 
 @numba.njit(cache=True, fastmath=True, nogil=True)
-def _sleeper_loads(smap, p, out, pe, po, ze, zo):
-    """out = Φ_sᵀ p (generalized rail force of the sleeper forces p), using the mirror symmetry."""
-    half, Pe, Po, PeT, PoT, ie, io = smap
+def _sleeper_loads(half, PeT, PoT, p, out, pe, po):
+    """out = Φ_sᵀ p (the generalized rail force of sleeper forces p), loop rail order, by symmetry."""
     if half == 0:
         _matvec(PeT, p, out)
         return
-    n = p.shape[0]
+    n, ne = p.shape[0], PeT.shape[0]
     for i in range(half):
         j = n - 1 - i
         if j == i:
             pe[i], po[i] = p[i], 0.0
         else:
             pe[i], po[i] = p[i] + p[j], p[i] - p[j]
-    _matvec(PeT, pe, ze)
-    _matvec(PoT, po, zo)
-    for i in range(ie.shape[0]):
-        out[ie[i]] = ze[i]
-    for i in range(io.shape[0]):
-        out[io[i]] = zo[i]
+    _matvec(PeT, pe, out[:ne])
+    _matvec(PoT, po, out[ne:])
+
+
+@numba.njit(cache=True, fastmath=True, nogil=True)
+def _advance_foundation(w_f, tmp_f, u_f, vh_f, ah_f, ys_new, ys_vh, ac, ac2, c4, ksg, csg, record):
+    """The new foundation state u = w + tmp, its Newmark update (see _advance), the rail-at-sleeper
+    velocity predictor, and the step's record: sleepers, blocks, subgrade force −(k u_b + c v_b)."""
+    n = ys_new.shape[0]
+    for i in range(2 * n):
+        u = w_f[i] + tmp_f[i]
+        u_f[i] = u
+        vh = ac2 * u - vh_f[i]
+        vh_f[i] = vh
+        ah_f[i] = c4 * vh - ah_f[i]
+    for i in range(n):
+        ys_vh[i] = ac2 * ys_new[i] - ys_vh[i]
+        ub = u_f[n + i]
+        record[i] = u_f[i]
+        record[n + i] = ub
+        record[2 * n + i] = -(ksg * ub + csg * (vh_f[n + i] - ac * ub))
+
+
+@numba.njit(cache=True, fastmath=True, nogil=True)
+def _foundation_rhs(vh_f, ah_f, ys_vh, c_ss, c_sb, c_bb, c_off, m_f, f_f, cp, b_f, pad_v):
+    """b = F + M â + C v̂ − c_p (v̂_rail − v̂_s) for the foundation from its predictors (chain
+    damping: sleeper–block, then block–block ± 1), and the pads' relative velocity v̂_rail − v̂_s."""
+    n = ys_vh.shape[0]
+    for i in range(n):
+        vs, vb = vh_f[i], vh_f[n + i]
+        pad_v[i] = ys_vh[i] - vs
+        b_f[i] = f_f[i] + m_f[i] * ah_f[i] + c_ss[i] * vs + c_sb[i] * vb - cp * pad_v[i]
+        b_f[n + i] = f_f[n + i] + m_f[n + i] * ah_f[n + i] + c_sb[i] * vs + c_bb[i] * vb
+    for i in range(n - 1):                   # ballast shear damping, block i – block i + 1
+        b_f[n + i] += c_off[i] * vh_f[n + i + 1]
+    for i in range(1, n):
+        b_f[n + i] += c_off[i - 1] * vh_f[n + i - 1]
 
 
 @numba.njit(cache=True, fastmath=True, nogil=True)
@@ -339,95 +422,86 @@ def _solve_small(A, b, x):
 
 
 @numba.njit(cache=True, fastmath=True, nogil=True)
-def _newmark_update(u_new, u, v, a, am, ac, c4):
-    """Average-acceleration update of (u, v, a) to the new displacement, in place."""
-    for i in range(u.shape[0]):
-        du = u_new[i] - u[i]
-        v_new = ac * du - v[i]
-        a[i] = am * du - c4 * v[i] - a[i]
-        v[i] = v_new
-        u[i] = u_new[i]
-
-
-@numba.njit(cache=True, fastmath=True, nogil=True)
 def newmark_loop(model, dt, speed, x_wheels0, n_steps, length, k,
-                 H_blocks, H_index, m_r, f_z, smap, chain, cdamp, m_f, f_f, kp_eff, cp, ksg, csg,
+                 H_blocks, rail_order, probe_pos, m_r, f_z, smap, fmap, chain, cdamp, m_f, f_f, kp_eff, cp, ksg, csg,
                  elimination, m_s, C_s, f_s, A, coupling,
                  r_all, rd_all, rdd_all,
-                 u_z, v_z, a_z, u_f, v_f, a_f, u_s, v_s, a_s,
+                 u_z0, v_z0, a_z0, u_f, v_f, a_f, u_s, v_s, a_s,
                  out_z, out_f, out_s, out_mu, out_under, blowup_m):
-    """March n_steps; state arrays are updated in place; returns the last good step (n_steps if none blew)."""
-    nz = u_z.shape[0]
+    """March n_steps from (u, v, a); the state arrays are updated in place; returns the last good
+    step (n_steps if none blew up). Inside, the rail is kept in `rail_order` ([even, odd] when the
+    track is symmetric) and every state as Newmark predictors (u, v̂, â): see `_advance`."""
+    nz = u_z0.shape[0]
     nf = u_f.shape[0]
     n_sl = nf // 2
     ns = u_s.shape[0]
     am, ac, c4 = 4.0 / (dt * dt), 2.0 / dt, 4.0 / dt
+    ac2 = 2.0 * ac
     inv_ss, sb, off, mth, inv_d = chain
     kv_sw, cv_sw, cv_ws, k_ww, c_ww, m_w, f_w = coupling
     c_ss, c_sb, c_bb, c_off = cdamp
-    probes = np.zeros((12, nz))                   # row d*4 + w: ψ_d(x_w)
-    XT = np.zeros((5, nz))                        # columns [b'_z, φ(x_w1..4)] as rows
-    YT = np.zeros((5, nz))                        # H applied to them
+    half, PeT, PoT = smap
+    _, MeT, MoT = fmap
+    dense_foundation = MeT.shape[1] > PeT.shape[1]      # fmap = [Φ_s; Q_s; Q_b]: no second chain solve
     Ha, Hb = H_blocks
-    ia, ib = H_index
-    Xa, Ya = np.zeros((5, ia.shape[0])), np.zeros((5, ia.shape[0]))
-    Xb, Yb = np.zeros((5, ib.shape[0])), np.zeros((5, ib.shape[0]))
-    PY = np.zeros((12, 5))                        # Ψᵀ [h0, HΦ_w]
-    ys_u, ys_v, ys_a = np.zeros(n_sl), np.zeros(n_sl), np.zeros(n_sl)
-    half = smap[0]
-    ze, zo = np.zeros(ia.shape[0]), np.zeros(ib.shape[0])
-    ve, vo, pe, po = np.zeros(max(half, 1)), np.zeros(max(half, 1)), np.zeros(max(half, 1)), np.zeros(max(half, 1))
-    _sleeper_values(smap, u_z, ys_u, ze, zo, ve, vo)
-    _sleeper_values(smap, v_z, ys_v, ze, zo, ve, vo)
-    _sleeper_values(smap, a_z, ys_a, ze, zo, ve, vo)
-    ys_new = np.zeros(n_sl)
-    ah_z, vh_z, bz, new_z = np.zeros(nz), np.zeros(nz), np.zeros(nz), np.zeros(nz)
-    vh_f, b_f, w_f, tmp_f, e_f, new_f = (np.zeros(nf), np.zeros(nf), np.zeros(nf), np.zeros(nf),
-                                         np.zeros(nf), np.zeros(nf))
-    ah_s, vh_s, b_s, cvs = np.zeros(ns), np.zeros(ns), np.zeros(ns), np.zeros(ns)
-    pad_v = np.zeros(n_sl)
+    ne = Ha.shape[0]
+    no = nz - ne
     D_inv, D_inv_G, D_inv_E, BD_inv, BD_inv_G, BD_inv_E, n_E = elimination
-    q_s, new_s = np.zeros(ns), np.zeros(ns)
-    small4, rhs4, mu = np.zeros((4, 4)), np.zeros(4), np.zeros(4)
-    m0 = np.zeros(4)
+    # ---- state in the loop's form
+    u_z, vh_z, ah_z = np.empty(nz), np.empty(nz), np.empty(nz)
+    for i in range(nz):
+        u_z[i], vh_z[i], ah_z[i] = u_z0[rail_order[i]], v_z0[rail_order[i]], a_z0[rail_order[i]]
+    _to_predictors(u_z, vh_z, ah_z, am, ac, c4)
+    _to_predictors(u_f, v_f, a_f, am, ac, c4)
+    _to_predictors(u_s, v_s, a_s, am, ac, c4)
+    vh_f, ah_f, vh_s, ah_s = v_f, a_f, v_s, a_s
+    hv = max(half, 1)
+    ve, vo, pe, po = np.zeros(3 * hv), np.zeros(3 * hv), np.zeros(hv), np.zeros(hv)
+    rail_answer = np.zeros(3 * n_sl)                # [y_s, Q_s z, Q_b z] of the dense route
+    ys_vh, ys_new = np.zeros(n_sl), np.zeros(n_sl)
+    _sleeper_values(half, PeT, PoT, vh_z, ys_vh, ve, vo)
+    # ---- work arrays
+    probes = np.zeros((12, nz))                   # row d*4 + w: ψ_d(x_w), loop rail order
+    Xa, Ya = np.zeros((5, ne)), np.zeros((5, ne))  # [b'_z, φ(x_w1..4)] as rows, even block, and H times them
+    Xb, Yb = np.zeros((5, no)), np.zeros((5, no))
+    YT = np.zeros((5, nz))
+    PY = np.zeros((12, 5))                        # Ψᵀ [H b'_z, HΦ_w]
+    bz, new_z = np.zeros(nz), np.zeros(nz)
+    b_f, w_f, tmp_f, e_f = np.zeros(nf), np.zeros(nf), np.zeros(nf), np.zeros(nf)
+    pad_v = np.zeros(n_sl)
+    b_s, cvs, q_s, new_s = np.zeros(ns), np.zeros(ns), np.zeros(ns), np.zeros(ns)
+    small4, rhs4, mu, m0 = np.zeros((4, 4)), np.zeros(4), np.zeros(4), np.zeros(4)
+    last = n_steps
     for step in range(1, n_steps + 1):
         t = step * dt
-        # ---------------- right-hand sides from the known state (b = F + M â + C v̂)
-        for i in range(nz):
-            ah_z[i] = am * u_z[i] + c4 * v_z[i] + a_z[i]
-            vh_z[i] = ac * u_z[i] + v_z[i]
-        _foundation_rhs(u_f, v_f, a_f, ys_u, ys_v, am, ac, c4, c_ss, c_sb, c_bb, c_off, m_f, f_f, cp, vh_f,
-                        b_f, pad_v)
+        # ---------------- condensed foundation and the rail's right-hand side b'_z
+        _foundation_rhs(vh_f, ah_f, ys_vh, c_ss, c_sb, c_bb, c_off, m_f, f_f, cp, b_f, pad_v)
         chain_solve(inv_ss, sb, off, mth, inv_d, b_f, w_f)
         for i in range(n_sl):
             pad_v[i] = cp * pad_v[i] + kp_eff * w_f[i]
-        _sleeper_loads(smap, pad_v, bz, pe, po, ze, zo)
-        for i in range(nz):
-            XT[0, i] = bz[i] + f_z[i] + m_r[i] * ah_z[i]
-        for i in range(ns):
-            ah_s[i] = am * u_s[i] + c4 * v_s[i] + a_s[i]
-            vh_s[i] = ac * u_s[i] + v_s[i]
+        _sleeper_loads(half, PeT, PoT, pad_v, bz, pe, po)
+        for i in range(ne):
+            Xa[0, i] = bz[i] + f_z[i] + m_r[i] * ah_z[i]
+        for i in range(no):
+            Xb[0, i] = bz[ne + i] + f_z[ne + i] + m_r[ne + i] * ah_z[ne + i]
         _matvec(C_s, vh_s, cvs)
         for i in range(ns):
             b_s[i] = f_s[i] + m_s[i] * ah_s[i] + cvs[i]
         # ---------------- wheel probes at t_{n+1}, one pass over H for [b'_z, φ(x_w1..4)]
         for w in range(4):
-            _probes(x_wheels0[w] + speed * t, length, k, probes, w)
-        for w in range(4):
-            XT[1 + w] = probes[w]
-        for c in range(5):
-            for i in range(ia.shape[0]):
-                Xa[c, i] = XT[c, ia[i]]
-            for i in range(ib.shape[0]):
-                Xb[c, i] = XT[c, ib[i]]
+            _probes(x_wheels0[w] + speed * t, length, k, probe_pos, probes, w)
+            for i in range(ne):
+                Xa[1 + w, i] = probes[w, i]
+            for i in range(no):
+                Xb[1 + w, i] = probes[w, ne + i]
         _symmetric_times(Ha, Xa, Ya)
-        if ib.shape[0] > 0:
+        if no > 0:
             _symmetric_times(Hb, Xb, Yb)
         for c in range(5):
-            for i in range(ia.shape[0]):
-                YT[c, ia[i]] = Ya[c, i]
-            for i in range(ib.shape[0]):
-                YT[c, ib[i]] = Yb[c, i]
+            for i in range(ne):
+                YT[c, i] = Ya[c, i]
+            for i in range(no):
+                YT[c, ne + i] = Yb[c, i]
         _row_dots(probes, YT, PY)
         r, rd, rdd = r_all[step], rd_all[step], rdd_all[step]
         if model == 1:
@@ -476,35 +550,42 @@ def newmark_loop(model, dt, speed, x_wheels0, n_steps, length, k,
                     g -= D_inv_E[a_, p] * PY[p, 1 + j]
                 acc -= g * mu[j]
             new_s[a_] = acc
-        # ---------------- back-substitution and Newmark updates
+        # ---------------- back-substitution, the foundation's answer, Newmark updates, records
         for i in range(nz):
             new_z[i] = YT[0, i] - YT[1, i] * mu[0] - YT[2, i] * mu[1] - YT[3, i] * mu[2] - YT[4, i] * mu[3]
-        _sleeper_values(smap, new_z, ys_new, ze, zo, ve, vo)
-        for i in range(n_sl):
-            e_f[i] = kp_eff * ys_new[i]
-            e_f[n_sl + i] = 0.0
-        chain_solve(inv_ss, sb, off, mth, inv_d, e_f, tmp_f)
-        for i in range(nf):
-            new_f[i] = w_f[i] + tmp_f[i]
-        _newmark_update(new_f, u_f, v_f, a_f, am, ac, c4)
-        for i in range(n_sl):                 # record the foundation while it is in cache
-            out_f[step, i] = u_f[i]
-            out_f[step, n_sl + i] = u_f[n_sl + i]
-            out_f[step, nf + i] = -(ksg * u_f[n_sl + i] + csg * v_f[n_sl + i])
-        _newmark_update(new_z, u_z, v_z, a_z, am, ac, c4)
-        _newmark_update(ys_new, ys_u, ys_v, ys_a, am, ac, c4)
-        _newmark_update(new_s, u_s, v_s, a_s, am, ac, c4)
-        # ---------------- record
-        out_z[step] = u_z
-        out_s[step] = u_s
+        if dense_foundation:
+            _sleeper_values(half, MeT, MoT, new_z, rail_answer, ve, vo)
+            for i in range(n_sl):
+                ys_new[i] = rail_answer[i]
+            for i in range(nf):
+                tmp_f[i] = rail_answer[n_sl + i]
+        else:
+            _sleeper_values(half, PeT, PoT, new_z, ys_new, ve, vo)
+            for i in range(n_sl):
+                e_f[i] = kp_eff * ys_new[i]
+                e_f[n_sl + i] = 0.0
+            chain_solve(inv_ss, sb, off, mth, inv_d, e_f, tmp_f)
+        _advance_foundation(w_f, tmp_f, u_f, vh_f, ah_f, ys_new, ys_vh, ac, ac2, c4, ksg, csg, out_f[step])
+        _advance(new_z, u_z, vh_z, ah_z, ac2, c4)
+        _advance(new_s, u_s, vh_s, ah_s, ac2, c4)
         worst = 0.0
+        for i in range(nz):
+            out_z[step, rail_order[i]] = u_z[i]
+        for i in range(ns):
+            out_s[step, i] = u_s[i]
+            worst = max(worst, abs(u_s[i]) / 10.0)
         for w in range(4):
             out_mu[step, w] = mu[w]
             under = PY[w, 0] - PY[w, 1] * mu[0] - PY[w, 2] * mu[1] - PY[w, 3] * mu[2] - PY[w, 4] * mu[3]
             out_under[step, w] = under
             worst = max(worst, abs(under))
-        for i in range(ns):
-            worst = max(worst, abs(u_s[i]) / 10.0)
         if not worst < blowup_m:
-            return step
-    return n_steps
+            last = step
+            break
+    # ---- back to (u, v, a) in the caller's order
+    _from_predictors(u_z, vh_z, ah_z, am, ac, c4)
+    _from_predictors(u_f, vh_f, ah_f, am, ac, c4)
+    _from_predictors(u_s, vh_s, ah_s, am, ac, c4)
+    for i in range(nz):
+        u_z0[rail_order[i]], v_z0[rail_order[i]], a_z0[rail_order[i]] = u_z[i], vh_z[i], ah_z[i]
+    return last

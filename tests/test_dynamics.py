@@ -9,14 +9,18 @@ import pytest
 import importlib
 from dense_reference import dense_newmark
 from model import DivergenceError, build_system, integrate, preset, simulate, static_solution
+from model import stepping
 from model.simulate import initial_state
 
 
 @pytest.mark.parametrize("model", [1, 2])
 @pytest.mark.parametrize("spacing_m", [0.6, 0.65], ids=["symmetric-track", "asymmetric-track"])
-def test_structured_stepper_equals_dense_reference_newmark(model, spacing_m):
+@pytest.mark.parametrize("dense_foundation", [True, False], ids=["foundation-map", "foundation-chain-solve"])
+def test_structured_stepper_equals_dense_reference_newmark(model, spacing_m, dense_foundation, monkeypatch):
     """Two routes through the same equations: the condensed, low-rank stepper and textbook dense Newmark
-    (0.65 m sleepers do not fill the rail symmetrically, so the even/odd split is not used)."""
+    (0.65 m sleepers do not fill the rail symmetrically, so the even/odd split is not used); the
+    stepper's foundation answer both by its dense map and by a second chain solve."""
+    monkeypatch.setattr(stepping, "DENSE_FOUNDATION_MAX_RAIL_COORDS", 10_000 if dense_foundation else 0)
     s = preset("paper", {"run.model": model, "run.speed_kmh": 100, "flat.depth_mm": 2,
                          "flat.first_impact_m": 0.05, "run.travel_m": 2.0, "roughness.profile": "fra4",
                          "foundation.sleeper_spacing_m": spacing_m})

@@ -43,8 +43,10 @@ def chain_elements(n: int) -> dict[str, tuple[np.ndarray, np.ndarray]]:
 
 def _chain_matrix(n: int, ballast: float, subgrade: float, shear: float) -> np.ndarray:
     elements = chain_elements(n)
-    return sum(assemble_elements(*elements[name], c, 2 * n)
-               for name, c in (("ballast", ballast), ("subgrade", subgrade), ("shear", shear)))
+    out = np.zeros((2 * n, 2 * n))
+    for name, c in (("ballast", ballast), ("subgrade", subgrade), ("shear", shear)):
+        assemble_elements(*elements[name], c, 2 * n, out=out)
+    return out
 
 
 def foundation_stiffness(rail: Rail, foundation: Foundation) -> np.ndarray:

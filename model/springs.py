@@ -21,23 +21,26 @@ def relative_vector(n_dofs: int, plus: dict[int, float], minus: dict[int, float]
     return a
 
 
-def assemble(vectors, coefficients, n_dofs: int) -> np.ndarray:
-    """Σ_j c_j a_j a_jᵀ over springs (or dampers) j: Aᵀ diag(c) A with the a_j as rows of A."""
+def assemble(vectors, coefficients, n_dofs: int, out: np.ndarray | None = None) -> np.ndarray:
+    """Σ_j c_j a_j a_jᵀ over springs (or dampers) j: Aᵀ diag(c) A with the a_j as rows of A,
+    added into `out` when given (no full-size temporary)."""
     A = np.asarray(vectors, dtype=float).reshape(-1, n_dofs)
     c = np.broadcast_to(np.asarray(coefficients, dtype=float), (A.shape[0],))
     used = np.flatnonzero(np.any(A != 0, axis=0))          # only the DOFs these elements touch
-    out = np.zeros((n_dofs, n_dofs))
+    out = np.zeros((n_dofs, n_dofs)) if out is None else out
     sub = A[:, used]
-    out[np.ix_(used, used)] = sub.T @ (c[:, None] * sub)
+    out[np.ix_(used, used)] += sub.T @ (c[:, None] * sub)
     return out
 
 
-def assemble_elements(dofs: np.ndarray, weights: np.ndarray, coefficients, n_dofs: int) -> np.ndarray:
+def assemble_elements(dofs: np.ndarray, weights: np.ndarray, coefficients, n_dofs: int,
+                      out: np.ndarray | None = None) -> np.ndarray:
     """Σ_e c_e a_e a_eᵀ for elements whose vectors have few entries, a_e[dofs[e, j]] = weights[e, j]
-    (a dof of −1 is a fixed point: no entry); each element's small k·a·aᵀ is scattered in place."""
+    (a dof of −1 is a fixed point: no entry); each element's small k·a·aᵀ is scattered in place,
+    into `out` when given."""
     dofs, weights = np.atleast_2d(dofs), np.atleast_2d(weights).astype(float)
     c = np.broadcast_to(np.asarray(coefficients, dtype=float), (dofs.shape[0],))
-    out = np.zeros((n_dofs, n_dofs))
+    out = np.zeros((n_dofs, n_dofs)) if out is None else out
     for p in range(dofs.shape[1]):
         for q in range(dofs.shape[1]):
             ok = (dofs[:, p] >= 0) & (dofs[:, q] >= 0)

@@ -91,17 +91,18 @@ class System:
         n = self.n_dofs
         M, C, K = (np.zeros((n, n)) for _ in range(3))
         v, r, fd = slice(0, 10), self.rail, self.foundation
-        M[v, v] = np.diag(self.vehicle_mass)
+        vehicle, foundation = np.arange(10), np.arange(fd.start, fd.stop)
+        M[vehicle, vehicle] = self.vehicle_mass
         M[r, r] = self.rail_mass
-        M[fd, fd] = np.diag(self.foundation_mass)
+        M[foundation, foundation] = self.foundation_mass
         C[v, v] = self.vehicle_damping
         C[fd, fd] = self.foundation_damping
         K[v, v] = self.vehicle_stiffness
         K[r, r] = self.rail_stiffness
         K[fd, fd] = self.foundation_stiffness
-        pads = assemble(self.pad_vectors(), 1.0, n)            # the same vectors for springs and dampers
-        C += f.pad_damping_N_s_m * pads
-        K += f.pad_stiffness_N_m * pads
+        pads = self.pad_vectors()                              # the same vectors for springs and dampers
+        assemble(pads, f.pad_damping_N_s_m, n, out=C)
+        assemble(pads, f.pad_stiffness_N_m, n, out=K)
         for matrix in (M, C, K):
             matrix.flags.writeable = False
         return M, C, K
@@ -113,7 +114,7 @@ class System:
         K is a new array (the contact springs added to the track's)."""
         kw = self.scenario.vehicle.contact_stiffness_N_m if contact_stiffness_N_m is None else contact_stiffness_N_m
         M, C, K = self.track_matrices
-        return M, C, K + assemble(self.contact_vectors(x_wheels_m), kw, self.n_dofs)
+        return M, C, assemble(self.contact_vectors(x_wheels_m), kw, self.n_dofs, out=K.copy())
 
     def contact_irregularity_load(self, x_wheels_m, irregularity_m, contact_stiffness_N_m=None) -> np.ndarray:
         """−K_w Σ a_i r_i: the irregularity r_i enters the contact compression a_iᵀq + r_i."""

@@ -31,7 +31,23 @@ def time_runs(scenario, runs: int) -> tuple[float, object]:
     return statistics.median(walls), result
 
 
+def machine_reference_us(repeats: int = 2000) -> float:
+    """Median time of one fixed (302×302)·(302×5) product [µs]: this shared machine's speed drifts
+    by tens of per cent, so a table is only comparable with another next to this figure."""
+    import numpy as np
+
+    rng = np.random.default_rng(0)
+    a, b = rng.random((302, 302)), rng.random((302, 5))
+    walls = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        a @ b
+        walls.append(time.perf_counter() - start)
+    return statistics.median(walls) * 1e6
+
+
 def main(runs: int = 5, presets: tuple[str, ...] = ("paper", "converged")) -> list[dict]:
+    reference_before = machine_reference_us()
     rows = []
     for name in presets:
         for model in (1, 2):
@@ -52,6 +68,8 @@ def main(runs: int = 5, presets: tuple[str, ...] = ("paper", "converged")) -> li
     for name in presets:
         one, two = (r["median_wall_s"] for r in rows if r["preset"] == name)
         print(f"{name}: Model 2 / Model 1 wall time = {two / one:.2f}")
+    print(f"machine reference, (302×302)·(302×5) product: {reference_before:.1f} µs before, "
+          f"{machine_reference_us():.1f} µs after")
     return rows
 
 

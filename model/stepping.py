@@ -14,6 +14,9 @@ enter through the wheel "probes" φ(x_w), φ'(x_w), φ''(x_w) and a generalized 
 Model 1 (contact springs): A = (K_w, 0, 0), B = −K_w E_w, G = −E_wᵀ, E = 0, m0 = K_w r.
 Model 2 (rigid contact): μ_i is the wheel's own equation M_w ÿ_w + C ẏ + K y − F with
 ÿ_w = φᵀz̈ + 2Vφ'ᵀż + V²φ''ᵀz + r̈ (the L̇, L̈ terms of MODEL.md), and the wheels leave u_s.
+D is constant, so the vehicle is eliminated once (`eliminate_vehicle`) and each step solves a
+4×4 system in μ. The foundation's part of a step is two chain solves (`chain.py`), or one and a
+precomputed dense map for a short rail basis (`foundation_response_map`).
 Trapezoidal time integration conserves the energy of an undamped linear system exactly.
 """
 

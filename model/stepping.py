@@ -161,6 +161,7 @@ def build_stepper(system: System, dt_s: float, model: int, dense_foundation: boo
     H_blocks, order = split_by_symmetry(0.5 * (H + H.T), sc.rail.n_harmonics)
     n_even = H_blocks[0].shape[0]
     Phi_T = np.ascontiguousarray(Phi[:, order].T)
+    rail_to_sleepers = sleeper_map(Phi_T, n_s, n_even)
     if dense_foundation is None:
         dense_foundation = system.n_rail <= DENSE_FOUNDATION_MAX_RAIL_COORDS
     # ---- vehicle: the small system
@@ -194,9 +195,9 @@ def build_stepper(system: System, dt_s: float, model: int, dense_foundation: boo
         model=model, dt_s=float(dt_s), speed_m_s=speed, H_blocks=H_blocks, rail_order=order,
         probe_position=np.argsort(order), rail_mass_diag=np.ascontiguousarray(np.diag(system.rail_mass)[order]),
         rail_load=np.ascontiguousarray(system.gravity_load[system.rail][order]),
-        sleeper_map=sleeper_map(Phi_T, n_s, n_even), chain_factors=chain,
+        sleeper_map=rail_to_sleepers, chain_factors=chain,
         rail_to_foundation=(sleeper_map(np.hstack([Phi_T, foundation_response_map(chain, Phi[:, order], kp_eff)]),
-                                        n_s, n_even) if dense_foundation else sleeper_map(Phi_T, n_s, n_even)),
+                                        n_s, n_even) if dense_foundation else rail_to_sleepers),
         chain_damping=chain_parts(system.foundation_damping, n_s),
         foundation_mass=system.foundation_mass.copy(), foundation_load=system.gravity_load[system.foundation].copy(),
         pad_stiffness_eff=kp_eff, pad_damping=f.pad_damping_N_s_m,

@@ -11,6 +11,8 @@ import pytest
 
 pytestmark = pytest.mark.browser
 
+# An upper bound on every wait, not a speed check: software WebGL on a loaded 2-core machine is slow.
+WAIT_MS = 90_000
 SUMMARY = re.compile(r"Model 1: peak P = ([\d.]+) kN, min P = ([\d.]+) kN")
 
 
@@ -50,11 +52,12 @@ def strongly_coloured_pixels(png: bytes) -> int:
 def test_slider_change_resolves_and_updates_the_summary(explorer, browser, artifacts):
     app, url = explorer
     page = browser.new_page(viewport={"width": 1280, "height": 760})
+    page.set_default_timeout(WAIT_MS)
     page.goto(url)
-    page.wait_for_function("() => !document.body.innerText.includes('Connecting...')", timeout=30_000)
+    page.wait_for_function("() => !document.body.innerText.includes('Connecting...')", timeout=WAIT_MS)
     page.wait_for_function("n => window.__viserMutable?.nodeRefFromName?.[n] != null", arg="/track/rails",
-                           timeout=30_000)
-    page.wait_for_function("() => /Model 1: peak P = [\\d.]+ kN/.test(document.body.innerText)", timeout=30_000)
+                           timeout=WAIT_MS)
+    page.wait_for_function("() => /Model 1: peak P = [\\d.]+ kN/.test(document.body.innerText)", timeout=WAIT_MS)
     peak_before, _ = page_summary(page)
     assert peak_before == pytest.approx(app.solved.results["Model 1"].contact_force_N.max() / 1e3, abs=0.1)
 
@@ -82,10 +85,10 @@ def test_slider_change_resolves_and_updates_the_summary(explorer, browser, artif
     solved = app.solved
     assert solved.values.speed_kmh == 72 and solved.values.flat_depth_mm == 3
     assert solved.prepared.result.scenario.run.speed_m_s == pytest.approx(20.0)
-    page.wait_for_function("() => /Solved in [\\d.]+ s/.test(document.body.innerText)", timeout=15_000)
+    page.wait_for_function("() => /Solved in [\\d.]+ s/.test(document.body.innerText)", timeout=WAIT_MS)
     expected_peak = solved.results["Model 1"].contact_force_N.max() / 1e3
     page.wait_for_function(f"() => document.body.innerText.includes('peak P = {expected_peak:.1f} kN')",
-                           timeout=15_000)
+                           timeout=WAIT_MS)
     peak_after, _ = page_summary(page)
     assert peak_after > peak_before + 20, "a 3 mm flat at 72 km/h must hit much harder than 1 mm at 36 km/h"
     assert not app.playback._playing, "a new result must not restart a paused animation"
@@ -106,9 +109,10 @@ def test_slider_change_resolves_and_updates_the_summary(explorer, browser, artif
 
     # a second browser at the same time sees the same shared scenario, and nothing breaks
     second = browser.new_page(viewport={"width": 900, "height": 600})
+    second.set_default_timeout(WAIT_MS)
     second.goto(url)
     second.wait_for_function(f"() => document.body.innerText.includes('peak P = {expected_peak:.1f} kN')",
-                             timeout=30_000)
+                             timeout=WAIT_MS)
     assert len(app.server.get_clients()) == 2
     assert app.playback.frames_drawn > 0 and app.runner.last_status.state == "solved"
     second.close()

@@ -32,7 +32,7 @@ from .chain import chain_factor, chain_parts, chain_solve, chain_solve_rows, sle
 from .system import System
 from .vehicle import WHEELS
 
-DENSE_FOUNDATION_MAX_RAIL_COORDS = 40   # above this Q costs more per step than a chain solve (measured)
+DENSE_FOUNDATION_MAX_RAIL_COORDS = 40   # Q measured 4 % faster per loop at 22 (k = 10), slower at 302; 40 is a guess between
 
 
 @dataclass(frozen=True)

@@ -28,7 +28,13 @@ def chain_parts(S: np.ndarray, n: int) -> tuple[np.ndarray, ...]:
 
 def chain_factor(S: np.ndarray, n: int) -> tuple[np.ndarray, ...]:
     """Factors of the chain matrix S for `chain_solve`: (1/ss, sb, off, Thomas multipliers, 1/pivots)."""
-    ss, sb, bb, off = chain_parts(S, n)
+    return factor_parts(*chain_parts(S, n))
+
+
+def factor_parts(ss, sb, bb, off) -> tuple[np.ndarray, ...]:
+    """`chain_factor` from the chain's diagonals; `off` has n − 1 entries, or n with a last 0."""
+    n = ss.shape[0]
+    off = np.append(np.asarray(off, dtype=float)[: n - 1], 0.0)
     diag = bb - sb**2 / ss
     m, d = np.zeros(n), np.zeros(n)
     d[0] = diag[0]
@@ -37,7 +43,7 @@ def chain_factor(S: np.ndarray, n: int) -> tuple[np.ndarray, ...]:
         d[j] = diag[j] - m[j] * off[j - 1]
     if not np.all(d > 0):
         raise ValueError("foundation chain matrix is not positive definite")
-    return 1.0 / ss, sb, np.append(off, 0.0), m, 1.0 / d
+    return 1.0 / ss, sb, off, m, 1.0 / d
 
 
 @numba.njit(cache=True, fastmath=True, nogil=True)

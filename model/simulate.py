@@ -12,6 +12,7 @@ import numpy as np
 from . import contact
 from .errors import DivergenceError, ParameterError
 from .irregularity import rail_profile, wheel_irregularities
+from .mirror import foundation_to_mirror
 from .parameters import Scenario
 from .result import Result
 from .static import static_solution
@@ -93,7 +94,7 @@ def integrate(scenario: Scenario, system: System | None = None, dt_s: float | No
     small = slice(0, 10) if model == 1 else slice(0, 6)
     n_small = small.stop
     u_z, v_z, a_z = (np.ascontiguousarray(s[rail]) for s in (u, v, a))
-    u_f, v_f, a_f = (np.ascontiguousarray(s[fnd]) for s in (u, v, a))
+    u_f, v_f, a_f = (foundation_to_mirror(s[fnd]) for s in (u, v, a))
     u_s, v_s, a_s = (np.ascontiguousarray(s[small]) for s in (u, v, a))
     out_z = np.empty((n_steps + 1, nz))
     out_f = np.empty((n_steps + 1, nf + nf // 2))
@@ -101,8 +102,8 @@ def integrate(scenario: Scenario, system: System | None = None, dt_s: float | No
     out_mu = np.empty((n_steps + 1, 4))
     out_under = np.empty((n_steps + 1, 4))
     out_z[0], out_s[0] = u_z, u_s
-    out_f[0, :nf] = u_f
-    ballast0, vballast0 = u_f[nf // 2:], v_f[nf // 2:]
+    out_f[0, :nf] = u[fnd]
+    ballast0, vballast0 = u[fnd][nf // 2:], v[fnd][nf // 2:]
     out_f[0, nf:] = -(stepper.subgrade_stiffness * ballast0 + stepper.subgrade_damping * vballast0)
     out_mu[0] = static_force if state0 is None else np.nan
     out_under[0] = system.rail_basis_at(x_w[0]) @ u_z

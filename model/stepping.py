@@ -15,8 +15,8 @@ Model 1 (contact springs): A = (K_w, 0, 0), B = −K_w E_w, G = −E_wᵀ, E = 0
 Model 2 (rigid contact): μ_i is the wheel's own equation M_w ÿ_w + C ẏ + K y − F with
 ÿ_w = φᵀz̈ + 2Vφ'ᵀż + V²φ''ᵀz + r̈ (the L̇, L̈ terms of MODEL.md), and the wheels leave u_s.
 D is constant, so the vehicle is eliminated once (`eliminate_vehicle`) and each step solves a
-4×4 system in μ. The foundation's part of a step is two chain solves (`chain.py`), or one and a
-precomputed dense map for a short rail basis (`foundation_response_map`).
+4×4 system in μ. The foundation's part of a step is two solves of its chain, split by its mirror
+symmetry into two half chains stepped together (`mirror.py`, `foundation_step.py`).
 Trapezoidal time integration conserves the energy of an undamped linear system exactly.
 """
 
@@ -28,11 +28,11 @@ import numba
 import numpy as np
 import scipy.linalg as sla
 
-from .chain import chain_factor, chain_parts, chain_solve, chain_solve_rows, sleeper_compliance
+from .chain import chain_parts, factor_parts, sleeper_compliance
+from .foundation_step import advance_foundation, foundation_load_on_rail, record_foundation
+from .mirror import foundation_to_mirror, mirror_chain, mirror_scale, to_mirror
 from .system import System
 from .vehicle import WHEELS
-
-DENSE_FOUNDATION_MAX_RAIL_COORDS = 40   # Q measured 4 % faster per loop at 22 (k = 10), slower at 302; 40 is a guess between
 
 
 @dataclass(frozen=True)
@@ -47,12 +47,13 @@ class Stepper:
     probe_position: np.ndarray       # where basis function j sits in that order
     rail_mass_diag: np.ndarray       # in the loop's order
     rail_load: np.ndarray            # F_z (gravity), in the loop's order
-    sleeper_map: tuple               # Φ_s split by symmetry for the loop: see sleeper_map
-    rail_to_foundation: tuple        # [Φ_s; Q_s; Q_b] likewise when the dense route is used, else sleeper_map
-    chain_factors: tuple             # S_ff in chain form, factorized (chain.chain_factor)
-    chain_damping: tuple             # C_f in chain form (ss, sb, bb, bb_off), for C v̂
-    foundation_mass: np.ndarray      # (2N,) [sleepers, ballast]
-    foundation_load: np.ndarray
+    sleeper_maps: tuple              # Φ_s per mirror half chain, transposed: (rows, h) each; see sleeper_maps
+    sleeper_map_rows: np.ndarray     # (2, 2): the loop-order rail coordinates [start, stop) each map uses
+    foundation_factors: tuple        # S_ff's half chains factorized: (inv_ss, sb, g, m, inv_d, hb), (2h,) each
+    foundation_damping: tuple        # C_f's half chains (ss, sb, bb, off), (2h,) each, for C v̂
+    foundation_mass: tuple           # (sleepers, blocks), (2h,) each: the layout of foundation_step.py
+    foundation_load: tuple           # likewise
+    mirror_scale: np.ndarray         # (h,) back to physical sleeper order (mirror.mirror_scale)
     pad_stiffness_eff: float         # K_p + 2/dt C_p
     pad_damping: float
     subgrade_stiffness: float
@@ -69,8 +70,9 @@ class Stepper:
     def loop_operators(self) -> tuple:
         """The operators in the order `newmark_loop` takes them."""
         return (self.H_blocks, self.rail_order, self.probe_position, self.rail_mass_diag, self.rail_load,
-                self.sleeper_map, self.rail_to_foundation,
-                self.chain_factors, self.chain_damping, self.foundation_mass, self.foundation_load,
+                self.sleeper_maps, self.sleeper_map_rows,
+                self.foundation_factors, self.foundation_damping, self.foundation_mass, self.foundation_load,
+                self.mirror_scale,
                 self.pad_stiffness_eff, self.pad_damping, self.subgrade_stiffness, self.subgrade_damping,
                 self.vehicle_elimination, self.small_mass, self.small_damping, self.small_load, self.A,
                 self.wheel_coupling)
@@ -93,35 +95,19 @@ def split_by_symmetry(H: np.ndarray, k: int):
     return (np.ascontiguousarray(H), np.zeros((0, 0))), np.arange(2 + 2 * k)
 
 
-def sleeper_map(blocks_T: np.ndarray, n_sleepers: int, n_even: int) -> tuple:
-    """Maps from the rail coordinates (loop order) to values at the sleepers, in the form the loop
-    multiplies with: (half, even part, odd part).
+def sleeper_maps(Phi_mirror: np.ndarray, order: np.ndarray, n_even: int) -> tuple[tuple, np.ndarray]:
+    """Φ_s per mirror half chain in the loop's rail order, as (maps, rows).
 
-    `blocks_T` is (n_z, n_blocks·N): the transposes of n_blocks maps (N, n_z) side by side, each
-    giving one value per sleeper (Φ_s: the rail at the sleepers; Q_s, Q_b below). When H splits
-    (the track is symmetric) an even function of x has equal values at mirrored sleepers i and
-    N−1−i and an odd one opposite values, so only the first half = ⌈N/2⌉ sleepers' rows of the
-    even and odd columns are kept. Otherwise half is 0 and the even part is the whole map.
+    `Phi_mirror` (n_z, 2, h) is Φ_sᵀ in mirror coordinates. When H splits (the track is symmetric)
+    the even half chain sees only the even rail functions and the odd one only the odd ones, so
+    each map keeps just its block's rows; otherwise both take every rail coordinate.
     """
-    n_z = blocks_T.shape[0]
-    if n_even == n_z:
-        return 0, np.ascontiguousarray(blocks_T), np.zeros((0, 0))
-    half = (n_sleepers + 1) // 2
-    cols = (np.arange(blocks_T.shape[1] // n_sleepers)[:, None] * n_sleepers + np.arange(half)).ravel()
-    return half, np.ascontiguousarray(blocks_T[:n_even, cols]), np.ascontiguousarray(blocks_T[n_even:, cols])
-
-
-def foundation_response_map(chain: tuple, Phi: np.ndarray, kp_eff: float) -> np.ndarray:
-    """(Q_s; Q_b)ᵀ, (n_z, 2N): the foundation's displacement answer to the rail, Q = k_p S_ff⁻¹ E_s Φ_s.
-
-    Each step the foundation moves by S_ff⁻¹ k_p E_s y_s with y_s = Φ_s z the rail at the
-    sleepers; for a short rail basis the dense Q is cheaper than a second chain solve (the
-    recurrences are sequential, a product with Q is not).
-    """
-    n = Phi.shape[0]
-    loads = np.zeros((Phi.shape[1], 2 * n))
-    loads[:, :n] = kp_eff * Phi.T
-    return chain_solve_rows(chain, loads)
+    n_z = Phi_mirror.shape[0]
+    P = Phi_mirror[order]
+    rows = np.array([[0, n_z], [0, n_z]])
+    if n_even < n_z and max(np.abs(P[n_even:, 0]).max(), np.abs(P[:n_even, 1]).max()) <= 1e-13 * np.abs(P).max():
+        rows = np.array([[0, n_even], [n_even, n_z]])
+    return tuple(np.ascontiguousarray(P[rows[p, 0]:rows[p, 1], p]) for p in range(2)), rows
 
 
 def eliminate_vehicle(D: np.ndarray, B: np.ndarray, G: np.ndarray, E: np.ndarray) -> tuple:
@@ -138,32 +124,30 @@ def eliminate_vehicle(D: np.ndarray, B: np.ndarray, G: np.ndarray, E: np.ndarray
     return tuple(np.ascontiguousarray(x) for x in (D_inv, D_inv @ G, D_inv @ E, BD, BD @ G, BD @ E)) + (n_E,)
 
 
-def build_stepper(system: System, dt_s: float, model: int, dense_foundation: bool | None = None) -> Stepper:
-    """Precompute the condensed rail inverse and the small system for steps of `dt_s`.
-
-    `dense_foundation`: the foundation's answer to the rail by the dense map Q (see
-    foundation_response_map) rather than a second chain solve; by default when the rail has at
-    most DENSE_FOUNDATION_MAX_RAIL_COORDS coordinates (both routes are exact)."""
+def build_stepper(system: System, dt_s: float, model: int) -> Stepper:
+    """Precompute the condensed rail inverse and the small system for steps of `dt_s`."""
     sc = system.scenario
     f, v = sc.foundation, sc.vehicle
     am, ac = 4.0 / dt_s**2, 2.0 / dt_s
     n_s = system.n_sleepers
     kp_eff = f.pad_stiffness_N_m + ac * f.pad_damping_N_s_m
-    # ---- foundation (sleepers + ballast below the pads, the pads' sleeper side included)
+    # ---- foundation (sleepers + ballast below the pads, the pads' sleeper side included), as its
+    # two mirror half chains; the rail condensed onto through them: Φ_sᵀ Φ_s = Σ_p Φ_pᵀ Φ_p likewise
     S_ff = system.foundation_stiffness + am * np.diag(system.foundation_mass) + ac * system.foundation_damping
     S_ff[np.arange(n_s), np.arange(n_s)] += kp_eff
-    chain = chain_factor(S_ff, n_s)
-    G_ss = sleeper_compliance(chain)                                   # (S_ff⁻¹)_ss, once
-    Phi = system.sleeper_basis
-    S_cond = (system.rail_stiffness + am * system.rail_mass + kp_eff * Phi.T @ Phi
-              - kp_eff**2 * Phi.T @ G_ss @ Phi)
+    halves = mirror_chain(chain_parts(S_ff, n_s), pad=1.0).reshape(4, 2, -1)
+    chains = [factor_parts(*halves[:, p]) for p in range(2)]
+    Phi_mirror = to_mirror(system.sleeper_basis.T)                     # (n_z, 2, h)
+    S_cond = system.rail_stiffness + am * system.rail_mass
+    for p, chain in enumerate(chains):
+        P = Phi_mirror[:, p]
+        S_cond = S_cond + kp_eff * P @ P.T - kp_eff**2 * P @ sleeper_compliance(chain) @ P.T
     H = sla.cho_solve(sla.cho_factor(S_cond), np.eye(system.n_rail))
     H_blocks, order = split_by_symmetry(0.5 * (H + H.T), sc.rail.n_harmonics)
-    n_even = H_blocks[0].shape[0]
-    Phi_T = np.ascontiguousarray(Phi[:, order].T)
-    rail_to_sleepers = sleeper_map(Phi_T, n_s, n_even)
-    if dense_foundation is None:
-        dense_foundation = system.n_rail <= DENSE_FOUNDATION_MAX_RAIL_COORDS
+    maps, map_rows = sleeper_maps(Phi_mirror, order, H_blocks[0].shape[0])
+    inv_ss, sb, off, mult, inv_d = (np.concatenate(parts) for parts in zip(*chains))
+    f_mass = np.split(system.foundation_mass, 2)
+    mass = mirror_chain((f_mass[0], np.zeros(n_s), f_mass[1], np.zeros(n_s - 1)), pad=0.0)[[0, 2]]
     # ---- vehicle: the small system
     Kv, Cv, Mv = system.vehicle_stiffness, system.vehicle_damping, system.vehicle_mass
     Fv = system.gravity_load[:10]
@@ -195,11 +179,13 @@ def build_stepper(system: System, dt_s: float, model: int, dense_foundation: boo
         model=model, dt_s=float(dt_s), speed_m_s=speed, H_blocks=H_blocks, rail_order=order,
         probe_position=np.argsort(order), rail_mass_diag=np.ascontiguousarray(np.diag(system.rail_mass)[order]),
         rail_load=np.ascontiguousarray(system.gravity_load[system.rail][order]),
-        sleeper_map=rail_to_sleepers, chain_factors=chain,
-        rail_to_foundation=(sleeper_map(np.hstack([Phi_T, foundation_response_map(chain, Phi[:, order], kp_eff)]),
-                                        n_s, n_even) if dense_foundation else rail_to_sleepers),
-        chain_damping=chain_parts(system.foundation_damping, n_s),
-        foundation_mass=system.foundation_mass.copy(), foundation_load=system.gravity_load[system.foundation].copy(),
+        sleeper_maps=maps, sleeper_map_rows=map_rows,
+        foundation_factors=tuple(np.ascontiguousarray(a) for a in (inv_ss, sb, sb * inv_ss, mult, inv_d, off * inv_d)),
+        foundation_damping=tuple(np.ascontiguousarray(a)
+                                 for a in mirror_chain(chain_parts(system.foundation_damping, n_s), pad=0.0)),
+        foundation_mass=tuple(np.ascontiguousarray(a) for a in mass),
+        foundation_load=tuple(foundation_to_mirror(system.gravity_load[system.foundation])),
+        mirror_scale=mirror_scale(n_s),
         pad_stiffness_eff=kp_eff, pad_damping=f.pad_damping_N_s_m,
         subgrade_stiffness=f.subgrade_stiffness_N_m, subgrade_damping=f.subgrade_damping_N_s_m,
         vehicle_elimination=eliminate_vehicle(D, B, G, E), small_mass=np.ascontiguousarray(small_mass),
@@ -327,75 +313,14 @@ def _from_predictors(u, vh, ah, am, ac, c4):
 
 
 @numba.njit(cache=True, fastmath=True, nogil=True)
-def _sleeper_values(half, PeT, PoT, z, out, ve, vo):
-    """out = the maps of `sleeper_map` applied to z (loop rail order [even, odd]), block after
-    block of N sleeper values; with the mirror symmetry only the first half rows are computed."""
-    if half == 0:
-        _columns_times(PeT, z, out)
-        return
-    ne = PeT.shape[0]
-    n = out.shape[0] // (PeT.shape[1] // half)
-    m = PeT.shape[1]
-    _columns_times(PeT, z[:ne], ve[:m])
-    _columns_times(PoT, z[ne:], vo[:m])
-    for b in range(m // half):
-        o, e, d = out[b * n:(b + 1) * n], ve[b * half:(b + 1) * half], vo[b * half:(b + 1) * half]
-        for i in range(half):
-            o[i] = e[i] + d[i]
-        for i in range(half):             # a loop of its own: the mirrored stores then vectorize
-            o[n - 1 - i] = e[i] - d[i]
-
-
-@numba.njit(cache=True, fastmath=True, nogil=True)
-def _sleeper_loads(half, PeT, PoT, p, out, pe, po):
-    """out = Φ_sᵀ p (the generalized rail force of sleeper forces p), loop rail order, by symmetry."""
-    if half == 0:
-        _matvec(PeT, p, out)
-        return
-    n, ne = p.shape[0], PeT.shape[0]
-    for i in range(half):
-        j = n - 1 - i
-        if j == i:
-            pe[i], po[i] = p[i], 0.0
-        else:
-            pe[i], po[i] = p[i] + p[j], p[i] - p[j]
-    _matvec(PeT, pe, out[:ne])
-    _matvec(PoT, po, out[ne:])
-
-
-@numba.njit(cache=True, fastmath=True, nogil=True)
-def _advance_foundation(w_f, tmp_f, u_f, vh_f, ah_f, ys_new, ys_vh, ac, ac2, c4, ksg, csg, record):
-    """The new foundation state u = w + tmp, its Newmark update (see _advance), the rail-at-sleeper
-    velocity predictor, and the step's record: sleepers, blocks, subgrade force −(k u_b + c v_b)."""
-    n = ys_new.shape[0]
-    for i in range(2 * n):
-        u = w_f[i] + tmp_f[i]
-        u_f[i] = u
-        vh = ac2 * u - vh_f[i]
-        vh_f[i] = vh
-        ah_f[i] = c4 * vh - ah_f[i]
-    for i in range(n):
-        ys_vh[i] = ac2 * ys_new[i] - ys_vh[i]
-        ub = u_f[n + i]
-        record[i] = u_f[i]
-        record[n + i] = ub
-        record[2 * n + i] = -(ksg * ub + csg * (vh_f[n + i] - ac * ub))
-
-
-@numba.njit(cache=True, fastmath=True, nogil=True)
-def _foundation_rhs(vh_f, ah_f, ys_vh, c_ss, c_sb, c_bb, c_off, m_f, f_f, cp, b_f, pad_v):
-    """b = F + M â + C v̂ − c_p (v̂_rail − v̂_s) for the foundation from its predictors (chain
-    damping: sleeper–block, then block–block ± 1), and the pads' relative velocity v̂_rail − v̂_s."""
-    n = ys_vh.shape[0]
-    for i in range(n):
-        vs, vb = vh_f[i], vh_f[n + i]
-        pad_v[i] = ys_vh[i] - vs
-        b_f[i] = f_f[i] + m_f[i] * ah_f[i] + c_ss[i] * vs + c_sb[i] * vb - cp * pad_v[i]
-        b_f[n + i] = f_f[n + i] + m_f[n + i] * ah_f[n + i] + c_sb[i] * vs + c_bb[i] * vb
-    for i in range(n - 1):                   # ballast shear damping, block i – block i + 1
-        b_f[n + i] += c_off[i] * vh_f[n + i + 1]
-    for i in range(1, n):
-        b_f[n + i] += c_off[i - 1] * vh_f[n + i - 1]
+def _rows_dot_add(AT, x, y):
+    """y[c] += AT[c] · x: with AT a sleeper map (rail coordinate × sleeper), the generalized rail
+    force of the sleeper loads x."""
+    for c in range(AT.shape[0]):
+        acc = 0.0
+        for i in range(AT.shape[1]):
+            acc += AT[c, i] * x[i]
+        y[c] += acc
 
 
 @numba.njit(cache=True, fastmath=True, nogil=True)
@@ -427,26 +352,22 @@ def _solve_small(A, b, x):
 
 @numba.njit(cache=True, fastmath=True, nogil=True)
 def newmark_loop(model, dt, speed, x_wheels0, n_steps, length, k,
-                 H_blocks, rail_order, probe_pos, m_r, f_z, smap, fmap, chain, cdamp, m_f, f_f, kp_eff, cp, ksg, csg,
+                 H_blocks, rail_order, probe_pos, m_r, f_z, maps, map_rows, factors, damping, m_f, f_f, scale,
+                 kp_eff, cp, ksg, csg,
                  elimination, m_s, C_s, f_s, A, coupling,
                  r_all, rd_all, rdd_all,
                  u_z0, v_z0, a_z0, u_f, v_f, a_f, u_s, v_s, a_s,
                  out_z, out_f, out_s, out_mu, out_under, blowup_m):
     """March n_steps from (u, v, a); the state arrays are updated in place; returns the last good
     step (n_steps if none blew up). Inside, the rail is kept in `rail_order` ([even, odd] when the
-    track is symmetric) and every state as Newmark predictors (u, v̂, â): see `_advance`."""
+    track is symmetric), the foundation in mirror coordinates ((2, 2, h): mirror.py) and every
+    state as Newmark predictors (u, v̂, â): see `_advance`."""
     nz = u_z0.shape[0]
-    nf = u_f.shape[0]
-    n_sl = nf // 2
+    h = u_f.shape[1] // 2
     ns = u_s.shape[0]
     am, ac, c4 = 4.0 / (dt * dt), 2.0 / dt, 4.0 / dt
     ac2 = 2.0 * ac
-    inv_ss, sb, off, mth, inv_d = chain
     kv_sw, cv_sw, cv_ws, k_ww, c_ww, m_w, f_w = coupling
-    c_ss, c_sb, c_bb, c_off = cdamp
-    half, PeT, PoT = smap
-    _, MeT, MoT = fmap
-    dense_foundation = MeT.shape[1] > PeT.shape[1]      # fmap = [Φ_s; Q_s; Q_b]: no second chain solve
     Ha, Hb = H_blocks
     ne = Ha.shape[0]
     no = nz - ne
@@ -456,14 +377,13 @@ def newmark_loop(model, dt, speed, x_wheels0, n_steps, length, k,
     for i in range(nz):
         u_z[i], vh_z[i], ah_z[i] = u_z0[rail_order[i]], v_z0[rail_order[i]], a_z0[rail_order[i]]
     _to_predictors(u_z, vh_z, ah_z, am, ac, c4)
-    _to_predictors(u_f, v_f, a_f, am, ac, c4)
+    _to_predictors(u_f.reshape(-1), v_f.reshape(-1), a_f.reshape(-1), am, ac, c4)
     _to_predictors(u_s, v_s, a_s, am, ac, c4)
-    vh_f, ah_f, vh_s, ah_s = v_f, a_f, v_s, a_s
-    hv = max(half, 1)
-    ve, vo, pe, po = np.zeros(3 * hv), np.zeros(3 * hv), np.zeros(hv), np.zeros(hv)
-    rail_answer = np.zeros(3 * n_sl)                # [y_s, Q_s z, Q_b z] of the dense route
-    ys_vh, ys_new = np.zeros(n_sl), np.zeros(n_sl)
-    _sleeper_values(half, PeT, PoT, vh_z, ys_vh, ve, vo)
+    vh_s, ah_s = v_s, a_s
+    fu_s, fu_b, fvh_s, fvh_b, fah_s, fah_b = u_f[0], u_f[1], v_f[0], v_f[1], a_f[0], a_f[1]
+    ys_vh, ys_new = np.zeros(2 * h), np.zeros(2 * h)       # the rail at the sleepers (predictor, new)
+    for p in range(2):
+        _columns_times(maps[p], vh_z[map_rows[p, 0]:map_rows[p, 1]], ys_vh[p * h:(p + 1) * h])
     # ---- work arrays
     probes = np.zeros((12, nz))                   # row d*4 + w: ψ_d(x_w), loop rail order
     Xa, Ya = np.zeros((5, ne)), np.zeros((5, ne))  # [b'_z, φ(x_w1..4)] as rows, even block, and H times them
@@ -471,19 +391,20 @@ def newmark_loop(model, dt, speed, x_wheels0, n_steps, length, k,
     YT = np.zeros((5, nz))
     PY = np.zeros((12, 5))                        # Ψᵀ [H b'_z, HΦ_w]
     bz, new_z = np.zeros(nz), np.zeros(nz)
-    b_f, w_f, tmp_f, e_f = np.zeros(nf), np.zeros(nf), np.zeros(nf), np.zeros(nf)
-    pad_v = np.zeros(n_sl)
+    w_s, w_b, pad_v, r_s, pad_load, force = np.zeros(2 * h), np.zeros(2 * h), np.zeros(2 * h), \
+        np.zeros(2 * h), np.zeros(2 * h), np.zeros(2 * h)
     b_s, cvs, q_s, new_s = np.zeros(ns), np.zeros(ns), np.zeros(ns), np.zeros(ns)
     small4, rhs4, mu, m0 = np.zeros((4, 4)), np.zeros(4), np.zeros(4), np.zeros(4)
     last = n_steps
     for step in range(1, n_steps + 1):
         t = step * dt
         # ---------------- condensed foundation and the rail's right-hand side b'_z
-        _foundation_rhs(vh_f, ah_f, ys_vh, c_ss, c_sb, c_bb, c_off, m_f, f_f, cp, b_f, pad_v)
-        chain_solve(inv_ss, sb, off, mth, inv_d, b_f, w_f)
-        for i in range(n_sl):
-            pad_v[i] = cp * pad_v[i] + kp_eff * w_f[i]
-        _sleeper_loads(half, PeT, PoT, pad_v, bz, pe, po)
+        foundation_load_on_rail(factors, damping, m_f, f_f, cp, kp_eff, fvh_s, fvh_b, fah_s, fah_b, ys_vh,
+                                w_s, w_b, pad_v, r_s, pad_load)
+        for i in range(nz):
+            bz[i] = 0.0
+        for p in range(2):
+            _rows_dot_add(maps[p], pad_load[p * h:(p + 1) * h], bz[map_rows[p, 0]:map_rows[p, 1]])
         for i in range(ne):
             Xa[0, i] = bz[i] + f_z[i] + m_r[i] * ah_z[i]
         for i in range(no):
@@ -557,19 +478,10 @@ def newmark_loop(model, dt, speed, x_wheels0, n_steps, length, k,
         # ---------------- back-substitution, the foundation's answer, Newmark updates, records
         for i in range(nz):
             new_z[i] = YT[0, i] - YT[1, i] * mu[0] - YT[2, i] * mu[1] - YT[3, i] * mu[2] - YT[4, i] * mu[3]
-        if dense_foundation:
-            _sleeper_values(half, MeT, MoT, new_z, rail_answer, ve, vo)
-            for i in range(n_sl):
-                ys_new[i] = rail_answer[i]
-            for i in range(nf):
-                tmp_f[i] = rail_answer[n_sl + i]
-        else:
-            _sleeper_values(half, PeT, PoT, new_z, ys_new, ve, vo)
-            for i in range(n_sl):
-                e_f[i] = kp_eff * ys_new[i]
-                e_f[n_sl + i] = 0.0
-            chain_solve(inv_ss, sb, off, mth, inv_d, e_f, tmp_f)
-        _advance_foundation(w_f, tmp_f, u_f, vh_f, ah_f, ys_new, ys_vh, ac, ac2, c4, ksg, csg, out_f[step])
+        for p in range(2):
+            _columns_times(maps[p], new_z[map_rows[p, 0]:map_rows[p, 1]], ys_new[p * h:(p + 1) * h])
+        advance_foundation(factors, kp_eff, ys_new, w_s, w_b, fu_s, fu_b, fvh_s, fvh_b, fah_s, fah_b, ys_vh, ac2, c4)
+        record_foundation(fu_s, fu_b, fvh_b, ac, ksg, csg, scale, force, out_f[step])
         _advance(new_z, u_z, vh_z, ah_z, ac2, c4)
         _advance(new_s, u_s, vh_s, ah_s, ac2, c4)
         worst = 0.0
@@ -588,7 +500,7 @@ def newmark_loop(model, dt, speed, x_wheels0, n_steps, length, k,
             break
     # ---- back to (u, v, a) in the caller's order
     _from_predictors(u_z, vh_z, ah_z, am, ac, c4)
-    _from_predictors(u_f, vh_f, ah_f, am, ac, c4)
+    _from_predictors(u_f.reshape(-1), v_f.reshape(-1), a_f.reshape(-1), am, ac, c4)
     _from_predictors(u_s, vh_s, ah_s, am, ac, c4)
     for i in range(nz):
         u_z0[rail_order[i]], v_z0[rail_order[i]], a_z0[rail_order[i]] = u_z[i], vh_z[i], ah_z[i]

@@ -9,21 +9,19 @@ import pytest
 import importlib
 from dense_reference import dense_newmark
 from model import DivergenceError, build_system, integrate, preset, simulate, static_solution
-from model import stepping
 from model.simulate import initial_state
 
 
 @pytest.mark.parametrize("model", [1, 2])
-@pytest.mark.parametrize("spacing_m", [0.6, 0.65], ids=["symmetric-track", "asymmetric-track"])
-@pytest.mark.parametrize("dense_foundation", [True, False], ids=["foundation-map", "foundation-chain-solve"])
-def test_structured_stepper_equals_dense_reference_newmark(model, spacing_m, dense_foundation, monkeypatch):
-    """Two routes through the same equations: the condensed, low-rank stepper and textbook dense Newmark
-    (0.65 m sleepers do not fill the rail symmetrically, so the even/odd split is not used); the
-    stepper's foundation answer both by its dense map and by a second chain solve."""
-    monkeypatch.setattr(stepping, "DENSE_FOUNDATION_MAX_RAIL_COORDS", 10_000 if dense_foundation else 0)
+@pytest.mark.parametrize("length_m, spacing_m", [(90.0, 0.6), (89.4, 0.6), (90.0, 0.65)],
+                         ids=["symmetric-track", "symmetric-track-odd-N", "asymmetric-track"])
+def test_structured_stepper_equals_dense_reference_newmark(model, length_m, spacing_m):
+    """Two routes through the same equations: the condensed, low-rank stepper on the foundation's
+    mirror half chains and textbook dense Newmark. 149 sleepers make the middle one its own mirror
+    image; 0.65 m sleepers do not fill the rail symmetrically, so the rail's even/odd split is not used."""
     s = preset("paper", {"run.model": model, "run.speed_kmh": 100, "flat.depth_mm": 2,
                          "flat.first_impact_m": 0.05, "run.travel_m": 2.0, "roughness.profile": "fra4",
-                         "foundation.sleeper_spacing_m": spacing_m})
+                         "rail.length_m": length_m, "foundation.sleeper_spacing_m": spacing_m})
     fast = integrate(s)
     n = 120
     _, force, coords = dense_newmark(s, fast.dt_s, n)
@@ -32,6 +30,7 @@ def test_structured_stepper_equals_dense_reference_newmark(model, spacing_m, den
     assert np.abs(fast.rail_coords[: n + 1] - coords[:, system.rail]).max() <= 1e-8 * np.abs(coords[:, system.rail]).max()
     assert np.abs(fast.vehicle[: n + 1] - coords[:, :10]).max() <= 1e-8 * np.abs(coords[:, :10]).max()
     assert np.abs(fast.ballast_m[: n + 1] - coords[:, system.ballast]).max() <= 1e-8 * np.abs(coords[:, system.ballast]).max()
+    assert np.abs(fast.sleeper_m[: n + 1] - coords[:, system.sleepers]).max() <= 1e-8 * np.abs(coords[:, system.sleepers]).max()
 
 
 def _slow_vs_static_difference(name: str, positions_m=(40.0, 42.5)) -> float:

@@ -1,0 +1,108 @@
+"""The foundation's share of one Newmark step, on its two mirror half chains (mirror.py).
+
+Each step solves the foundation twice with the same factorized chains: first with its own
+right-hand side (what it passes through the pads condenses onto the rail), then with the rail's
+new position as its load. The two half chains go through each Thomas recurrence in the same loop:
+the recurrences are sequential, so two independent ones overlap where one alone would wait.
+
+Every array is flat, (2h,): the even half chain's h elements, then the odd one's (mirror.py's
+(2, h) raveled), so that each loop is a plain vectorizable sweep. A half chain's last coupling
+is 0, which also keeps the two chains apart where they meet in the flat layout. `factors` is
+(inv_ss, sb, g, m, inv_d, hb) with g = sb/ss and hb = off/d (chain.factor_parts); `damping` the
+damping chain (ss, sb, bb, off) (mirror.mirror_chain).
+"""
+
+from __future__ import annotations
+
+import numba
+
+
+@numba.njit(cache=True, fastmath=True, nogil=True)
+def _thomas_pair(mult, inv_d, hb, y):
+    """Forward and back Thomas sweeps on both half chains at once, in place on y; the sleepers
+    were eliminated into y beforehand."""
+    h = y.shape[0] // 2
+    c0, c1 = 0.0, 0.0
+    for i in range(h):                       # mult = 0 at each chain's first element
+        c0 = y[i] - mult[i] * c0
+        c1 = y[h + i] - mult[h + i] * c1
+        y[i], y[h + i] = c0, c1
+    c0, c1 = 0.0, 0.0
+    for i in range(h - 1, -1, -1):           # hb = 0 at each chain's last element
+        c0 = y[i] * inv_d[i] - hb[i] * c0
+        c1 = y[h + i] * inv_d[h + i] - hb[h + i] * c1
+        y[i], y[h + i] = c0, c1
+
+
+@numba.njit(cache=True, fastmath=True, nogil=True)
+def foundation_load_on_rail(factors, damping, mass, load, cp, kp_eff, vh_s, vh_b, ah_s, ah_b, ys_vh,
+                            w_s, w_b, pad_v, r_s, pad_load):
+    """First solve: w = S_ff⁻¹ b with b = F + M â + C v̂ − c_p E_s(v̂_rail − v̂_s) from the predictors,
+    and the load the pads then put on the rail at each sleeper, c_p (v̂_rail − v̂_s) + k_p,eff w_s.
+    `mass` and `load` are (sleepers, blocks) pairs; pad_v and r_s are scratch."""
+    inv_ss, sb, g, mult, inv_d, hb = factors
+    c_ss, c_sb, c_bb, c_off = damping
+    m_s, m_b = mass
+    f_s, f_b = load
+    n = inv_ss.shape[0]
+    for k in range(n):
+        vs, vb = vh_s[k], vh_b[k]
+        pv = ys_vh[k] - vs
+        rs = f_s[k] + m_s[k] * ah_s[k] + c_ss[k] * vs + c_sb[k] * vb - cp * pv
+        pad_v[k], r_s[k] = pv, rs
+        w_b[k] = f_b[k] + m_b[k] * ah_b[k] + c_sb[k] * vs + c_bb[k] * vb - g[k] * rs   # sleeper eliminated
+    for k in range(n - 1):                   # ballast shear damping, block k – block k + 1
+        w_b[k] += c_off[k] * vh_b[k + 1]
+    for k in range(1, n):
+        w_b[k] += c_off[k - 1] * vh_b[k - 1]
+    _thomas_pair(mult, inv_d, hb, w_b)
+    for k in range(n):
+        ws = (r_s[k] - sb[k] * w_b[k]) * inv_ss[k]
+        w_s[k] = ws
+        pad_load[k] = cp * pad_v[k] + kp_eff * ws
+
+
+@numba.njit(cache=True, fastmath=True, nogil=True)
+def advance_foundation(factors, kp_eff, ys_new, w_s, w_b, u_s, u_b, vh_s, vh_b, ah_s, ah_b, ys_vh, ac2, c4):
+    """Second solve, the foundation's answer to the rail at the sleepers ys_new: S_ff⁻¹ k_p,eff E_s ys_new;
+    then the new state u = w + answer and its Newmark update in predictor form (stepping._advance),
+    with the rail-at-sleeper velocity predictor. u_b holds the answer's blocks on the way."""
+    inv_ss, sb, g, mult, inv_d, hb = factors
+    n = inv_ss.shape[0]
+    for k in range(n):
+        u_b[k] = -kp_eff * g[k] * ys_new[k]
+    _thomas_pair(mult, inv_d, hb, u_b)
+    for k in range(n):
+        tb = u_b[k]
+        us = w_s[k] + (kp_eff * ys_new[k] - sb[k] * tb) * inv_ss[k]
+        ub = w_b[k] + tb
+        u_s[k], u_b[k] = us, ub
+        vs = ac2 * us - vh_s[k]
+        vb = ac2 * ub - vh_b[k]
+        vh_s[k], vh_b[k] = vs, vb
+        ah_s[k] = c4 * vs - ah_s[k]
+        ah_b[k] = c4 * vb - ah_b[k]
+        ys_vh[k] = ac2 * ys_new[k] - ys_vh[k]
+
+
+@numba.njit(cache=True, fastmath=True, nogil=True)
+def _to_physical(x, scale, out):
+    """One quantity from mirror coordinates (2h,) to its N physical values (mirror.from_mirror):
+    two sweeps, the second storing in reverse, so both vectorize."""
+    n, h = out.shape[0], scale.shape[0]
+    for i in range(h):
+        out[i] = scale[i] * (x[i] + x[h + i])
+    for i in range(n // 2):
+        out[n - 1 - i] = scale[i] * (x[i] - x[h + i])
+
+
+@numba.njit(cache=True, fastmath=True, nogil=True)
+def record_foundation(u_s, u_b, vh_b, ac, k_subgrade, c_subgrade, scale, force, record):
+    """The step's record in physical sleeper order: sleepers, blocks, and the subgrade force
+    −(k u_b + c v_b) (v = v̂ − (2/dt) u), N values each; `force` is scratch."""
+    n = record.shape[0] // 3
+    for k in range(u_b.shape[0]):
+        force[k] = -(k_subgrade * u_b[k] + c_subgrade * (vh_b[k] - ac * u_b[k]))
+    _to_physical(u_s, scale, record[:n])
+    _to_physical(u_b, scale, record[n:2 * n])
+    _to_physical(force, scale, record[2 * n:])

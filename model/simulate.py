@@ -39,9 +39,10 @@ def initial_state(system: System, scenario: Scenario, r0, rd0, model: int, rdd0=
     w = list(WHEELS)
     v[w] = speed * system.rail_basis_at(x_w, derivative=1) @ static.rail_coords + rd0
     if model == 1:
-        M, C, K = system.full_matrices(x_w)
-        force = system.gravity_load + system.contact_irregularity_load(x_w, r0)
-        a = (force - C @ v - K @ u) / np.diag(M)            # M is diagonal in these coordinates
+        # u solves K u = F for this very K and F (gravity and the irregularity at x_w), so
+        # M a = F − C v − K u leaves only the damping forces of the initial velocities
+        M, C, _ = system.track_matrices
+        a = -(C @ v) / np.diag(M)                           # M is diagonal in these coordinates
         return static, u, v, a
     # Model 2: Lᵀ M L q̈ = Lᵀ(F − C ẏ − K y − M(2L̇q̇ + L̈q + s̈)), with y, ẏ the full coordinates
     # above; Lᵀ M L is diagonal plus the wheels' rank-4 term, inverted by the Woodbury identity.

@@ -21,15 +21,27 @@ def relative_vector(n_dofs: int, plus: dict[int, float], minus: dict[int, float]
     return a
 
 
+def gram(vectors, n_dofs: int, coefficients=1.0) -> tuple[tuple, np.ndarray]:
+    """(index, G): Σ_j c_j a_j a_jᵀ on just the DOFs the vectors touch, G = out[index] of `assemble`
+    (a pair of slices when those DOFs are contiguous). Springs and dampers sharing their vectors
+    (the pads) share one G."""
+    A = np.asarray(vectors, dtype=float).reshape(-1, n_dofs)
+    c = np.broadcast_to(np.asarray(coefficients, dtype=float), (A.shape[0],))
+    used = np.flatnonzero(np.any(A != 0, axis=0))
+    if used.size and used[-1] - used[0] + 1 == used.size:
+        index = (slice(used[0], used[-1] + 1),) * 2
+    else:
+        index = np.ix_(used, used)
+    sub = A[:, used]
+    return index, sub.T @ (c[:, None] * sub)
+
+
 def assemble(vectors, coefficients, n_dofs: int, out: np.ndarray | None = None) -> np.ndarray:
     """Σ_j c_j a_j a_jᵀ over springs (or dampers) j: Aᵀ diag(c) A with the a_j as rows of A,
     added into `out` when given (no full-size temporary)."""
-    A = np.asarray(vectors, dtype=float).reshape(-1, n_dofs)
-    c = np.broadcast_to(np.asarray(coefficients, dtype=float), (A.shape[0],))
-    used = np.flatnonzero(np.any(A != 0, axis=0))          # only the DOFs these elements touch
     out = np.zeros((n_dofs, n_dofs)) if out is None else out
-    sub = A[:, used]
-    out[np.ix_(used, used)] += sub.T @ (c[:, None] * sub)
+    index, G = gram(vectors, n_dofs, coefficients)
+    out[index] += G
     return out
 
 

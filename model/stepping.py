@@ -28,7 +28,7 @@ import numba
 import numpy as np
 import scipy.linalg as sla
 
-from .chain import chain_parts, factor_parts, sleeper_compliance
+from .chain import factor_parts, sleeper_compliance
 from .foundation_step import advance_foundation, foundation_load_on_rail, record_foundation
 from .mirror import foundation_to_mirror, mirror_chain, mirror_scale, to_mirror
 from .system import System
@@ -133,9 +133,12 @@ def build_stepper(system: System, dt_s: float, model: int) -> Stepper:
     kp_eff = f.pad_stiffness_N_m + ac * f.pad_damping_N_s_m
     # ---- foundation (sleepers + ballast below the pads, the pads' sleeper side included), as its
     # two mirror half chains; the rail condensed onto through them: Φ_sᵀ Φ_s = Σ_p Φ_pᵀ Φ_p likewise
-    S_ff = system.foundation_stiffness + am * np.diag(system.foundation_mass) + ac * system.foundation_damping
-    S_ff[np.arange(n_s), np.arange(n_s)] += kp_eff
-    halves = mirror_chain(chain_parts(S_ff, n_s), pad=1.0).reshape(4, 2, -1)
+    K_f, C_f = system.foundation_chains
+    m_s, m_b = np.split(system.foundation_mass, 2)
+    S_ff = [k + ac * c for k, c in zip(K_f, C_f)]           # K + (4/dt²) M + (2/dt) C + the pads, as a chain
+    S_ff[0] = S_ff[0] + am * m_s + kp_eff
+    S_ff[2] = S_ff[2] + am * m_b
+    halves = mirror_chain(S_ff, pad=1.0).reshape(4, 2, -1)
     chains = [factor_parts(*halves[:, p]) for p in range(2)]
     Phi_mirror = to_mirror(system.sleeper_basis.T)                     # (n_z, 2, h)
     S_cond = system.rail_stiffness + am * system.rail_mass
@@ -146,8 +149,7 @@ def build_stepper(system: System, dt_s: float, model: int) -> Stepper:
     H_blocks, order = split_by_symmetry(0.5 * (H + H.T), sc.rail.n_harmonics)
     maps, map_rows = sleeper_maps(Phi_mirror, order, H_blocks[0].shape[0])
     inv_ss, sb, off, mult, inv_d = (np.concatenate(parts) for parts in zip(*chains))
-    f_mass = np.split(system.foundation_mass, 2)
-    mass = mirror_chain((f_mass[0], np.zeros(n_s), f_mass[1], np.zeros(n_s - 1)), pad=0.0)[[0, 2]]
+    mass = mirror_chain((m_s, np.zeros(n_s), m_b, np.zeros(n_s - 1)), pad=0.0)[[0, 2]]
     # ---- vehicle: the small system
     Kv, Cv, Mv = system.vehicle_stiffness, system.vehicle_damping, system.vehicle_mass
     Fv = system.gravity_load[:10]
@@ -182,7 +184,7 @@ def build_stepper(system: System, dt_s: float, model: int) -> Stepper:
         sleeper_maps=maps, sleeper_map_rows=map_rows,
         foundation_factors=tuple(np.ascontiguousarray(a) for a in (inv_ss, sb, sb * inv_ss, mult, inv_d, off * inv_d)),
         foundation_damping=tuple(np.ascontiguousarray(a)
-                                 for a in mirror_chain(chain_parts(system.foundation_damping, n_s), pad=0.0)),
+                                 for a in mirror_chain(C_f, pad=0.0)),
         foundation_mass=tuple(np.ascontiguousarray(a) for a in mass),
         foundation_load=tuple(foundation_to_mirror(system.gravity_load[system.foundation])),
         mirror_scale=mirror_scale(n_s),

@@ -18,11 +18,12 @@ import numpy as np
 
 from . import foundation as fnd
 from . import vehicle as veh
+from .chain import chain_parts
 from .errors import ParameterError
 from .parameters import Scenario
 from .rail_basis import rail_basis
 from .rail_matrices import rail_mass_matrix, rail_stiffness_matrix, rail_weight_load
-from .springs import assemble
+from .springs import assemble, gram
 
 
 @dataclass(frozen=True)
@@ -100,12 +101,19 @@ class System:
         K[v, v] = self.vehicle_stiffness
         K[r, r] = self.rail_stiffness
         K[fd, fd] = self.foundation_stiffness
-        pads = self.pad_vectors()                              # the same vectors for springs and dampers
-        assemble(pads, f.pad_damping_N_s_m, n, out=C)
-        assemble(pads, f.pad_stiffness_N_m, n, out=K)
+        pads, G = gram(self.pad_vectors(), n)                 # the same vectors for springs and dampers
+        C[pads] += f.pad_damping_N_s_m * G
+        K[pads] += f.pad_stiffness_N_m * G
         for matrix in (M, C, K):
             matrix.flags.writeable = False
         return M, C, K
+
+    @cached_property
+    def foundation_chains(self) -> tuple[tuple, tuple]:
+        """(K_f, C_f) as chain diagonals (ss, sb, bb, off) (chain.chain_parts): what the structured
+        route builds its foundation from, extracted (and checked) once per System."""
+        n = self.n_sleepers
+        return chain_parts(self.foundation_stiffness, n), chain_parts(self.foundation_damping, n)
 
     def full_matrices(self, x_wheels_m, contact_stiffness_N_m: float | None = None):
         """Dense (M, C, K) of Model 1 with the wheels at `x_wheels_m`.

@@ -33,6 +33,21 @@ def test_structured_stepper_equals_dense_reference_newmark(model, length_m, spac
     assert np.abs(fast.sleeper_m[: n + 1] - coords[:, system.sleepers]).max() <= 1e-8 * np.abs(coords[:, system.sleepers]).max()
 
 
+def test_initial_accelerations_satisfy_the_equations_of_motion():
+    """Model 1 at t = 0: M a + C v + K u = F with the static start u, the wheels' velocities following
+    the static rail, and an irregularity already under the wheels (r, ṙ ≠ 0)."""
+    s = preset("paper", {"run.speed_kmh": 150, "roughness.profile": "fra3"})
+    system = build_system(s)
+    x_w = static_solution(s, model=1).x_wheels_m
+    r0, rd0 = np.array([1e-4, -2e-4, 0, 3e-4]), np.array([0.01, 0, -0.02, 0])
+    _, u, v, a = initial_state(system, s, r0, rd0, 1)
+    assert np.abs(v[:10]).max() > 0
+    M, C, K = system.full_matrices(x_w)
+    F = system.gravity_load + system.contact_irregularity_load(x_w, r0)
+    residual = M @ a + C @ v + K @ u - F
+    assert np.abs(residual).max() <= 1e-9 * np.abs(F).max()
+
+
 def _slow_vs_static_difference(name: str, positions_m=(40.0, 42.5)) -> float:
     s = preset(name, {"run.speed_kmh": 1.0, "flat.depth_mm": 0, "run.travel_m": 5.5})
     res = simulate(s)

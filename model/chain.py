@@ -35,15 +35,22 @@ def factor_parts(ss, sb, bb, off) -> tuple[np.ndarray, ...]:
     """`chain_factor` from the chain's diagonals; `off` has n − 1 entries, or n with a last 0."""
     n = ss.shape[0]
     off = np.append(np.asarray(off, dtype=float)[: n - 1], 0.0)
-    diag = bb - sb**2 / ss
+    m, d = _thomas_factor(bb - sb**2 / ss, off)
+    if not np.all(d > 0):
+        raise ValueError("foundation chain matrix is not positive definite")
+    return 1.0 / ss, sb, off, m, 1.0 / d
+
+
+@numba.njit(cache=True, nogil=True)
+def _thomas_factor(diag, off):
+    """Thomas multipliers m and pivots d of the symmetric tridiagonal (diag, off) (m[0] = 0)."""
+    n = diag.shape[0]
     m, d = np.zeros(n), np.zeros(n)
     d[0] = diag[0]
     for j in range(1, n):
         m[j] = off[j - 1] / d[j - 1]
         d[j] = diag[j] - m[j] * off[j - 1]
-    if not np.all(d > 0):
-        raise ValueError("foundation chain matrix is not positive definite")
-    return 1.0 / ss, sb, off, m, 1.0 / d
+    return m, d
 
 
 @numba.njit(cache=True, fastmath=True, nogil=True)

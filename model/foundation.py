@@ -42,11 +42,13 @@ def chain_elements(n: int) -> dict[str, tuple[np.ndarray, np.ndarray]]:
 
 
 def _chain_matrix(n: int, ballast: float, subgrade: float, shear: float) -> np.ndarray:
+    """All elements below the pads in one assembly pass, each kind with its own coefficient."""
     elements = chain_elements(n)
-    out = np.zeros((2 * n, 2 * n))
-    for name, c in (("ballast", ballast), ("subgrade", subgrade), ("shear", shear)):
-        assemble_elements(*elements[name], c, 2 * n, out=out)
-    return out
+    kinds = (("ballast", ballast), ("subgrade", subgrade), ("shear", shear))
+    dofs = np.concatenate([elements[name][0] for name, _ in kinds])
+    weights = np.concatenate([elements[name][1] for name, _ in kinds])
+    coefficients = np.concatenate([np.full(len(elements[name][0]), c) for name, c in kinds])
+    return assemble_elements(dofs, weights, coefficients, 2 * n)
 
 
 def foundation_stiffness(rail: Rail, foundation: Foundation) -> np.ndarray:

@@ -198,9 +198,10 @@ def build_stepper(system: System, dt_s: float, model: int) -> Stepper:
 
 # ====================================================================== compiled kernels
 @numba.njit(cache=True, fastmath=True, nogil=True)
-def _probes(x, length, k, pos, out, w):
-    """φ(x), φ'(x), φ''(x) into rows w, 4 + w, 8 + w of out, basis function j (order of
-    rail_basis.py) at column pos[j] (the loop's rail order); sines and cosines by angle recurrence."""
+def _probes(x, length, k, pos, out, w, derivatives):
+    """φ(x) into row w of out and, with `derivatives`, φ'(x), φ''(x) into rows 4 + w, 8 + w; basis
+    function j (order of rail_basis.py) at column pos[j] (the loop's rail order); sines and cosines
+    by angle recurrence."""
     kappa1 = 2.0 * np.pi / length
     c1, s1 = np.cos(kappa1 * x), np.sin(kappa1 * x)
     c, s = 1.0, 0.0
@@ -213,14 +214,17 @@ def _probes(x, length, k, pos, out, w):
         a = 1.0 / (np.pi * n)
         js, jc = pos[1 + n], pos[1 + k + n]
         out[w, js], out[w, jc] = s, c
-        out[4 + w, js], out[4 + w, jc] = kap * c, -kap * s
-        out[8 + w, js], out[8 + w, jc] = -kap * kap * s, -kap * kap * c
+        if derivatives:
+            out[4 + w, js], out[4 + w, jc] = kap * c, -kap * s
+            out[8 + w, js], out[8 + w, jc] = -kap * kap * s, -kap * kap * c
         f0 += a * s
         f1 += a * kap * c
         f2 -= a * kap * kap * s
     j0, j1 = pos[0], pos[1]
-    out[w, j0], out[4 + w, j0], out[8 + w, j0] = 1.0, 0.0, 0.0
-    out[w, j1], out[4 + w, j1], out[8 + w, j1] = f0, f1, f2
+    out[w, j0], out[w, j1] = 1.0, f0
+    if derivatives:
+        out[4 + w, j0], out[8 + w, j0] = 0.0, 0.0
+        out[4 + w, j1], out[8 + w, j1] = f1, f2
 
 
 @numba.njit(cache=True, fastmath=True, nogil=True)
@@ -388,10 +392,13 @@ def newmark_loop(model, dt, speed, x_wheels0, n_steps, length, k,
         _columns_times(maps[p], vh_z[map_rows[p, 0]:map_rows[p, 1]], ys_vh[p * h:(p + 1) * h])
     # ---- work arrays
     probes = np.zeros((12, nz))                   # row d*4 + w: ψ_d(x_w), loop rail order
+    derivatives = model == 2                      # Model 1's contact law needs φ(x_w) alone (A = (K_w, 0, 0))
+    n_probes = 12 if derivatives else 4
     Xa, Ya = np.zeros((5, ne)), np.zeros((5, ne))  # [b'_z, φ(x_w1..4)] as rows, even block, and H times them
     Xb, Yb = np.zeros((5, no)), np.zeros((5, no))
     YT = np.zeros((5, nz))
-    PY = np.zeros((12, 5))                        # Ψᵀ [H b'_z, HΦ_w]
+    PY = np.zeros((12, 5))                        # Ψᵀ [H b'_z, HΦ_w] (rows of unused derivatives stay 0)
+    probes_used, PY_used = probes[:n_probes], PY[:n_probes]
     bz, new_z = np.zeros(nz), np.zeros(nz)
     w_s, w_b, pad_v, r_s, pad_load, force = np.zeros(2 * h), np.zeros(2 * h), np.zeros(2 * h), \
         np.zeros(2 * h), np.zeros(2 * h), np.zeros(2 * h)
@@ -416,7 +423,7 @@ def newmark_loop(model, dt, speed, x_wheels0, n_steps, length, k,
             b_s[i] = f_s[i] + m_s[i] * ah_s[i] + cvs[i]
         # ---------------- wheel probes at t_{n+1}, one pass over H for [b'_z, φ(x_w1..4)]
         for w in range(4):
-            _probes(x_wheels0[w] + speed * t, length, k, probe_pos, probes, w)
+            _probes(x_wheels0[w] + speed * t, length, k, probe_pos, probes, w, derivatives)
             for i in range(ne):
                 Xa[1 + w, i] = probes[w, i]
             for i in range(no):
@@ -429,7 +436,7 @@ def newmark_loop(model, dt, speed, x_wheels0, n_steps, length, k,
                 YT[c, i] = Ya[c, i]
             for i in range(no):
                 YT[c, ne + i] = Yb[c, i]
-        _row_dots(probes, YT, PY)
+        _row_dots(probes_used, YT, PY_used)
         r, rd, rdd = r_all[step], rd_all[step], rdd_all[step]
         if model == 1:
             for w in range(4):

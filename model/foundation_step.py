@@ -7,9 +7,15 @@ the recurrences are sequential, so two independent ones overlap where one alone 
 
 Every array is flat, (2h,): the even half chain's h elements, then the odd one's (mirror.py's
 (2, h) raveled), so that each loop is a plain vectorizable sweep. A half chain's last coupling
-is 0, which also keeps the two chains apart where they meet in the flat layout. `factors` is
-(inv_ss, sb, g, m, inv_d, hb) with g = sb/ss and hb = off/d (chain.factor_parts); `damping` the
-damping chain (ss, sb, bb, off) (mirror.mirror_chain).
+is 0, which also keeps the two chains apart where they meet in the flat layout.
+
+`chain` is the factorized stiffness chain's (m, 1/d, hb = off/d) (chain.factor_parts) and
+`damping` the damping chain's (bb, off) (mirror.mirror_chain): these change along a half chain
+(the pivots settle, the middle of the mirror differs). What is the same at every sleeper and
+block comes as scalars, `uniform` = (1/ss, sb, m_s, m_b, c_ss, c_sb) of the stiffness chain,
+the masses and the damping chain: one array fewer to stream per term (0.76x the time of the
+right-hand side sweep, measured). The odd half chain's padding element gets them too; its
+inputs are all 0, so it stays at 0.
 """
 
 from __future__ import annotations
@@ -41,46 +47,49 @@ def _thomas_pair(mult, inv_d, hb, y):
 
 
 @numba.njit(cache=True, fastmath=True, nogil=True)
-def foundation_load_on_rail(factors, damping, mass, load, cp, kp_eff, vh_s, vh_b, ah_s, ah_b, ys_vh,
+def foundation_load_on_rail(chain, damping, uniform, load, cp, kp_eff, vh_s, vh_b, ah_s, ah_b, ys_vh,
                             w_s, w_b, pad_v, r_s, pad_load):
     """First solve: w = S_ff⁻¹ b with b = F + M â + C v̂ − c_p E_s(v̂_rail − v̂_s) from the predictors,
     and the load the pads then put on the rail at each sleeper, c_p (v̂_rail − v̂_s) + k_p,eff w_s.
-    `mass` and `load` are (sleepers, blocks) pairs; pad_v and r_s are scratch."""
-    inv_ss, sb, g, mult, inv_d, hb = factors
-    c_ss, c_sb, c_bb, c_off = damping
-    m_s, m_b = mass
+    `load` is the (sleepers, blocks) pair; pad_v and r_s are scratch."""
+    mult, inv_d, hb = chain
+    c_bb, c_off = damping
+    inv_ss, sb, m_s, m_b, c_ss, c_sb = uniform
+    g = sb * inv_ss
     f_s, f_b = load
-    n = inv_ss.shape[0]
+    n = mult.shape[0]
     for k in range(n):
         vs, vb = vh_s[k], vh_b[k]
         pv = ys_vh[k] - vs
-        rs = f_s[k] + m_s[k] * ah_s[k] + c_ss[k] * vs + c_sb[k] * vb - cp * pv
+        rs = f_s[k] + m_s * ah_s[k] + c_ss * vs + c_sb * vb - cp * pv
         pad_v[k], r_s[k] = pv, rs
-        w_b[k] = f_b[k] + m_b[k] * ah_b[k] + c_sb[k] * vs + c_bb[k] * vb - g[k] * rs   # sleeper eliminated
+        w_b[k] = f_b[k] + m_b * ah_b[k] + c_sb * vs + c_bb[k] * vb - g * rs   # sleeper eliminated
     for k in range(n - 1):                   # ballast shear damping, block k – block k + 1
         w_b[k] += c_off[k] * vh_b[k + 1]
     for k in range(1, n):
         w_b[k] += c_off[k - 1] * vh_b[k - 1]
     _thomas_pair(mult, inv_d, hb, w_b)
     for k in range(n):
-        ws = (r_s[k] - sb[k] * w_b[k]) * inv_ss[k]
+        ws = (r_s[k] - sb * w_b[k]) * inv_ss
         w_s[k] = ws
         pad_load[k] = cp * pad_v[k] + kp_eff * ws
 
 
 @numba.njit(cache=True, fastmath=True, nogil=True)
-def advance_foundation(factors, kp_eff, ys_new, w_s, w_b, u_s, u_b, vh_s, vh_b, ah_s, ah_b, ys_vh, ac2, c4):
+def advance_foundation(chain, uniform, kp_eff, ys_new, w_s, w_b, u_s, u_b, vh_s, vh_b, ah_s, ah_b, ys_vh, ac2, c4):
     """Second solve, the foundation's answer to the rail at the sleepers ys_new: S_ff⁻¹ k_p,eff E_s ys_new;
     then the new state u = w + answer and its Newmark update in predictor form (stepping._advance),
     with the rail-at-sleeper velocity predictor. u_b holds the answer's blocks on the way."""
-    inv_ss, sb, g, mult, inv_d, hb = factors
-    n = inv_ss.shape[0]
+    mult, inv_d, hb = chain
+    inv_ss, sb = uniform[0], uniform[1]
+    gk = -kp_eff * sb * inv_ss
+    n = mult.shape[0]
     for k in range(n):
-        u_b[k] = -kp_eff * g[k] * ys_new[k]
+        u_b[k] = gk * ys_new[k]
     _thomas_pair(mult, inv_d, hb, u_b)
     for k in range(n):
         tb = u_b[k]
-        us = w_s[k] + (kp_eff * ys_new[k] - sb[k] * tb) * inv_ss[k]
+        us = w_s[k] + (kp_eff * ys_new[k] - sb * tb) * inv_ss
         ub = w_b[k] + tb
         u_s[k], u_b[k] = us, ub
         vs = ac2 * us - vh_s[k]

@@ -49,10 +49,10 @@ class Stepper:
     rail_load: np.ndarray            # F_z (gravity), in the loop's order
     sleeper_maps: tuple              # Φ_s per mirror half chain, transposed: (rows, h) each; see sleeper_maps
     sleeper_map_rows: np.ndarray     # (2, 2): the loop-order rail coordinates [start, stop) each map uses
-    foundation_factors: tuple        # S_ff's half chains factorized: (inv_ss, sb, g, m, inv_d, hb), (2h,) each
-    foundation_damping: tuple        # C_f's half chains (ss, sb, bb, off), (2h,) each, for C v̂
-    foundation_mass: tuple           # (sleepers, blocks), (2h,) each: the layout of foundation_step.py
-    foundation_load: tuple           # likewise
+    foundation_chain: tuple          # S_ff's half chains factorized: (m, 1/d, off/d), (2h,) each
+    foundation_damping: tuple        # C_f's half chains' (bb, off), (2h,) each, for C v̂
+    foundation_uniform: tuple        # (1/ss, sb, m_s, m_b, c_ss, c_sb): the same at every element
+    foundation_load: tuple           # (sleepers, blocks), (2h,) each: the layout of foundation_step.py
     mirror_scale: np.ndarray         # (h,) back to physical sleeper order (mirror.mirror_scale)
     pad_stiffness_eff: float         # K_p + 2/dt C_p
     pad_damping: float
@@ -71,7 +71,7 @@ class Stepper:
         """The operators in the order `newmark_loop` takes them."""
         return (self.H_blocks, self.rail_order, self.probe_position, self.rail_mass_diag, self.rail_load,
                 self.sleeper_maps, self.sleeper_map_rows,
-                self.foundation_factors, self.foundation_damping, self.foundation_mass, self.foundation_load,
+                self.foundation_chain, self.foundation_damping, self.foundation_uniform, self.foundation_load,
                 self.mirror_scale,
                 self.pad_stiffness_eff, self.pad_damping, self.subgrade_stiffness, self.subgrade_damping,
                 self.vehicle_elimination, self.small_mass, self.small_damping, self.small_load, self.A,
@@ -108,6 +108,13 @@ def sleeper_maps(Phi_mirror: np.ndarray, order: np.ndarray, n_even: int) -> tupl
     if n_even < n_z and max(np.abs(P[n_even:, 0]).max(), np.abs(P[:n_even, 1]).max()) <= 1e-13 * np.abs(P).max():
         rows = np.array([[0, n_even], [n_even, n_z]])
     return tuple(np.ascontiguousarray(P[rows[p, 0]:rows[p, 1], p]) for p in range(2)), rows
+
+
+def _uniform_value(values: np.ndarray, name: str) -> float:
+    """The one value of a foundation coefficient that every sleeper (or block) shares."""
+    if np.abs(values - values[0]).max() > 1e-12 * abs(values[0]):
+        raise ValueError(f"the foundation's {name} differs between sleepers: the stepper expects identical sleepers")
+    return float(values[0])
 
 
 def eliminate_vehicle(D: np.ndarray, B: np.ndarray, G: np.ndarray, E: np.ndarray) -> tuple:
@@ -149,7 +156,11 @@ def build_stepper(system: System, dt_s: float, model: int) -> Stepper:
     H_blocks, order = split_by_symmetry(0.5 * (H + H.T), sc.rail.n_harmonics)
     maps, map_rows = sleeper_maps(Phi_mirror, order, H_blocks[0].shape[0])
     inv_ss, sb, off, mult, inv_d = (np.concatenate(parts) for parts in zip(*chains))
-    mass = mirror_chain((m_s, np.zeros(n_s), m_b, np.zeros(n_s - 1)), pad=0.0)[[0, 2]]
+    damping = mirror_chain(C_f, pad=0.0)
+    real = np.arange(inv_ss.shape[0]) != (inv_ss.shape[0] - 1 if n_s % 2 else -1)   # not the odd padding
+    uniform = tuple(_uniform_value(values, name) for values, name in (
+        (inv_ss[real], "1/ss"), (sb[real], "sb"), (m_s, "sleeper mass"), (m_b, "block mass"),
+        (damping[0][real], "damping ss"), (damping[1][real], "damping sb")))
     # ---- vehicle: the small system
     Kv, Cv, Mv = system.vehicle_stiffness, system.vehicle_damping, system.vehicle_mass
     Fv = system.gravity_load[:10]
@@ -182,10 +193,9 @@ def build_stepper(system: System, dt_s: float, model: int) -> Stepper:
         probe_position=np.argsort(order), rail_mass_diag=np.ascontiguousarray(np.diag(system.rail_mass)[order]),
         rail_load=np.ascontiguousarray(system.gravity_load[system.rail][order]),
         sleeper_maps=maps, sleeper_map_rows=map_rows,
-        foundation_factors=tuple(np.ascontiguousarray(a) for a in (inv_ss, sb, sb * inv_ss, mult, inv_d, off * inv_d)),
-        foundation_damping=tuple(np.ascontiguousarray(a)
-                                 for a in mirror_chain(C_f, pad=0.0)),
-        foundation_mass=tuple(np.ascontiguousarray(a) for a in mass),
+        foundation_chain=tuple(np.ascontiguousarray(a) for a in (mult, inv_d, off * inv_d)),
+        foundation_damping=(np.ascontiguousarray(damping[2]), np.ascontiguousarray(damping[3])),
+        foundation_uniform=uniform,
         foundation_load=tuple(foundation_to_mirror(system.gravity_load[system.foundation])),
         mirror_scale=mirror_scale(n_s),
         pad_stiffness_eff=kp_eff, pad_damping=f.pad_damping_N_s_m,
@@ -388,7 +398,7 @@ def _solve_small(A, b, x):
 
 @numba.njit(cache=True, fastmath=True, nogil=True)
 def newmark_loop(model, dt, speed, x_wheels0, n_steps, length, k,
-                 H_blocks, rail_order, probe_pos, m_r, f_z, maps, map_rows, factors, damping, m_f, f_f, scale,
+                 H_blocks, rail_order, probe_pos, m_r, f_z, maps, map_rows, f_chain, f_damping, f_uniform, f_f, scale,
                  kp_eff, cp, ksg, csg,
                  elimination, m_s, C_s, f_s, A, coupling,
                  r_all, rd_all, rdd_all,
@@ -438,7 +448,7 @@ def newmark_loop(model, dt, speed, x_wheels0, n_steps, length, k,
     for step in range(1, n_steps + 1):
         t = step * dt
         # ---------------- condensed foundation and the rail's right-hand side b'_z
-        foundation_load_on_rail(factors, damping, m_f, f_f, cp, kp_eff, fvh_s, fvh_b, fah_s, fah_b, ys_vh,
+        foundation_load_on_rail(f_chain, f_damping, f_uniform, f_f, cp, kp_eff, fvh_s, fvh_b, fah_s, fah_b, ys_vh,
                                 w_s, w_b, pad_v, r_s, pad_load)
         for i in range(nz):
             bz[i] = 0.0
@@ -519,7 +529,7 @@ def newmark_loop(model, dt, speed, x_wheels0, n_steps, length, k,
             new_z[i] = YT[0, i] - YT[1, i] * mu[0] - YT[2, i] * mu[1] - YT[3, i] * mu[2] - YT[4, i] * mu[3]
         for p in range(2):
             _columns_times(maps[p], new_z[map_rows[p, 0]:map_rows[p, 1]], ys_new[p * h:(p + 1) * h])
-        advance_foundation(factors, kp_eff, ys_new, w_s, w_b, fu_s, fu_b, fvh_s, fvh_b, fah_s, fah_b, ys_vh, ac2, c4)
+        advance_foundation(f_chain, f_uniform, kp_eff, ys_new, w_s, w_b, fu_s, fu_b, fvh_s, fvh_b, fah_s, fah_b, ys_vh, ac2, c4)
         record_foundation(fu_s, fu_b, fvh_b, ac, ksg, csg, scale, force, out_f[step])
         _advance(new_z, u_z, vh_z, ah_z, ac2, c4)
         _advance(new_s, u_s, vh_s, ah_s, ac2, c4)

@@ -40,9 +40,10 @@ def initial_state(system: System, scenario: Scenario, r0, rd0, model: int, rdd0=
     v[w] = speed * system.rail_basis_at(x_w, derivative=1) @ static.rail_coords + rd0
     if model == 1:
         # u solves K u = F for this very K and F (gravity and the irregularity at x_w), so
-        # M a = F − C v − K u leaves only the damping forces of the initial velocities
-        M, C, _ = system.track_matrices
-        a = -(C @ v) / np.diag(M)                           # M is diagonal in these coordinates
+        # M a = F − C v − K u leaves the damping forces of the initial velocities; those are the
+        # wheels' alone, which only the vehicle's (primary) dampers see (contacts have none)
+        a = np.zeros_like(u)
+        a[:10] = -(system.vehicle_damping @ v[:10]) / system.vehicle_mass
         return static, u, v, a
     # Model 2: Lᵀ M L q̈ = Lᵀ(F − C ẏ − K y − M(2L̇q̇ + L̈q + s̈)), with y, ẏ the full coordinates
     # above; Lᵀ M L is diagonal plus the wheels' rank-4 term, inverted by the Woodbury identity.

@@ -80,12 +80,12 @@ def static_solution(scenario: Scenario, x_car_m: float | None = None, irregulari
     r = np.zeros(4) if irregularity_m is None else np.asarray(irregularity_m, dtype=float)
     model = scenario.run.model if model is None else model
     if model == 1:
-        M, C, K = system.full_matrices(x_w)
+        K = system.stiffness_matrix(x_w)
         q = solve_with_chain(K, system.gravity_load + system.contact_irregularity_load(x_w, r), system.n_sleepers)
         a = system.contact_vectors(x_w)
         force = scenario.vehicle.contact_stiffness_N_m * (a @ q + r)
     else:
-        M, C, K = system.full_matrices(x_w, contact_stiffness_N_m=0.0)
+        K = system.stiffness_matrix(x_w, contact_stiffness_N_m=0.0)
         keep = contact.kept_dofs(system)
         W = contact.wheel_rows(system, x_w)
         K_red = contact.project(K, keep, W, W)

@@ -85,28 +85,41 @@ class System:
         return a
 
     # ------------------------------------------------------------------ global matrices (reference route)
-    @cached_property
+    @property
     def track_matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Dense (M, C, K) of everything but the contacts: constant, so assembled once per System."""
-        f = self.scenario.foundation
-        n = self.n_dofs
-        M, C, K = (np.zeros((n, n)) for _ in range(3))
-        v, r, fd = slice(0, 10), self.rail, self.foundation
-        vehicle, foundation = np.arange(10), np.arange(fd.start, fd.stop)
-        M[vehicle, vehicle] = self.vehicle_mass
-        M[r, r] = self.rail_mass
-        M[foundation, foundation] = self.foundation_mass
-        C[v, v] = self.vehicle_damping
-        C[fd, fd] = self.foundation_damping
-        K[v, v] = self.vehicle_stiffness
-        K[r, r] = self.rail_stiffness
-        K[fd, fd] = self.foundation_stiffness
-        pads, G = gram(self.pad_vectors(), n)                 # the same vectors for springs and dampers
-        C[pads] += f.pad_damping_N_s_m * G
-        K[pads] += f.pad_stiffness_N_m * G
-        for matrix in (M, C, K):
-            matrix.flags.writeable = False
-        return M, C, K
+        """Dense (M, C, K) of everything but the contacts: constant, so each is assembled once per
+        System, on first use (a run's static start needs K alone)."""
+        return self.track_mass, self.track_damping, self.track_stiffness
+
+    @cached_property
+    def track_mass(self) -> np.ndarray:
+        return _read_only(np.diag(np.concatenate([self.vehicle_mass, np.diag(self.rail_mass), self.foundation_mass])))
+
+    @cached_property
+    def track_damping(self) -> np.ndarray:
+        return self._track_matrix(self.vehicle_damping, None, self.foundation_damping,
+                                  self.scenario.foundation.pad_damping_N_s_m)
+
+    @cached_property
+    def track_stiffness(self) -> np.ndarray:
+        return self._track_matrix(self.vehicle_stiffness, self.rail_stiffness, self.foundation_stiffness,
+                                  self.scenario.foundation.pad_stiffness_N_m)
+
+    @cached_property
+    def _pad_gram(self):
+        """Σ a aᵀ of the pads' vectors (springs.gram): the same for the pad springs and dampers."""
+        return gram(self.pad_vectors(), self.n_dofs)
+
+    def _track_matrix(self, vehicle: np.ndarray, rail: np.ndarray | None, foundation: np.ndarray,
+                      pad_coefficient: float) -> np.ndarray:
+        out = np.zeros((self.n_dofs, self.n_dofs))
+        out[:10, :10] = vehicle
+        if rail is not None:
+            out[self.rail, self.rail] = rail
+        out[self.foundation, self.foundation] = foundation
+        pads, G = self._pad_gram
+        out[pads] += pad_coefficient * G
+        return _read_only(out)
 
     @cached_property
     def foundation_chains(self) -> tuple[tuple, tuple]:
@@ -120,14 +133,22 @@ class System:
 
         M and C do not depend on the wheels: they are the shared, read-only `track_matrices`;
         K is a new array (the contact springs added to the track's)."""
+        return self.track_mass, self.track_damping, self.stiffness_matrix(x_wheels_m, contact_stiffness_N_m)
+
+    def stiffness_matrix(self, x_wheels_m, contact_stiffness_N_m: float | None = None) -> np.ndarray:
+        """K of `full_matrices` alone (a new array)."""
         kw = self.scenario.vehicle.contact_stiffness_N_m if contact_stiffness_N_m is None else contact_stiffness_N_m
-        M, C, K = self.track_matrices
-        return M, C, assemble(self.contact_vectors(x_wheels_m), kw, self.n_dofs, out=K.copy())
+        return assemble(self.contact_vectors(x_wheels_m), kw, self.n_dofs, out=self.track_stiffness.copy())
 
     def contact_irregularity_load(self, x_wheels_m, irregularity_m, contact_stiffness_N_m=None) -> np.ndarray:
         """−K_w Σ a_i r_i: the irregularity r_i enters the contact compression a_iᵀq + r_i."""
         kw = self.scenario.vehicle.contact_stiffness_N_m if contact_stiffness_N_m is None else contact_stiffness_N_m
         return -kw * self.contact_vectors(x_wheels_m).T @ np.asarray(irregularity_m, dtype=float)
+
+
+def _read_only(matrix: np.ndarray) -> np.ndarray:
+    matrix.flags.writeable = False
+    return matrix
 
 
 def check_fits_in_memory(scenario: Scenario, n_steps: int = 0) -> None:

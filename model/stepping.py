@@ -105,7 +105,9 @@ def sleeper_maps(Phi_mirror: np.ndarray, order: np.ndarray, n_even: int) -> tupl
     n_z = Phi_mirror.shape[0]
     P = Phi_mirror[order]
     rows = np.array([[0, n_z], [0, n_z]])
-    if n_even < n_z and max(np.abs(P[n_even:, 0]).max(), np.abs(P[:n_even, 1]).max()) <= 1e-13 * np.abs(P).max():
+    # the cross-parity entries are 0 up to the rounding of sin κ_n x_i, which grows with n (2e-13 at
+    # k = 150); a layout that is really asymmetric makes them O(1)
+    if n_even < n_z and max(np.abs(P[n_even:, 0]).max(), np.abs(P[:n_even, 1]).max()) <= 1e-10 * np.abs(P).max():
         rows = np.array([[0, n_even], [n_even, n_z]])
     return tuple(np.ascontiguousarray(P[rows[p, 0]:rows[p, 1], p]) for p in range(2)), rows
 

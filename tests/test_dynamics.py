@@ -13,13 +13,16 @@ from model.simulate import initial_state
 
 
 @pytest.mark.parametrize("model", [1, 2])
-@pytest.mark.parametrize("length_m, spacing_m", [(90.0, 0.6), (89.4, 0.6), (90.0, 0.65)],
-                         ids=["symmetric-track", "symmetric-track-odd-N", "asymmetric-track"])
-def test_structured_stepper_equals_dense_reference_newmark(model, length_m, spacing_m):
+@pytest.mark.parametrize("name, length_m, spacing_m", [
+    ("paper", 90.0, 0.6), ("paper", 89.4, 0.6), ("paper", 90.0, 0.65),
+    pytest.param("converged", 90.0, 0.6, marks=pytest.mark.slow)],
+    ids=["symmetric-track", "symmetric-track-odd-N", "asymmetric-track", "symmetric-track-k150"])
+def test_structured_stepper_equals_dense_reference_newmark(model, name, length_m, spacing_m):
     """Two routes through the same equations: the condensed, low-rank stepper on the foundation's
     mirror half chains and textbook dense Newmark. 149 sleepers make the middle one its own mirror
-    image; 0.65 m sleepers do not fill the rail symmetrically, so the rail's even/odd split is not used."""
-    s = preset("paper", {"run.model": model, "run.speed_kmh": 100, "flat.depth_mm": 2,
+    image; 0.65 m sleepers do not fill the rail symmetrically, so the rail's even/odd split is not
+    used; at k = 150 the split stands on sines whose rounding grows with the harmonic."""
+    s = preset(name, {"run.model": model, "run.speed_kmh": 100, "flat.depth_mm": 2,
                          "flat.first_impact_m": 0.05, "run.travel_m": 2.0, "roughness.profile": "fra4",
                          "rail.length_m": length_m, "foundation.sleeper_spacing_m": spacing_m})
     fast = integrate(s)

@@ -140,8 +140,9 @@ def build_stepper(system: System, dt_s: float, model: int) -> Stepper:
     am, ac = 4.0 / dt_s**2, 2.0 / dt_s
     n_s = system.n_sleepers
     kp_eff = f.pad_stiffness_N_m + ac * f.pad_damping_N_s_m
-    # ---- foundation (sleepers + ballast below the pads, the pads' sleeper side included), as its
-    # two mirror half chains; the rail condensed onto through them: Φ_sᵀ Φ_s = Σ_p Φ_pᵀ Φ_p likewise
+    # ---- foundation (sleepers + ballast below the pads, the pads' sleeper side included) as its two
+    # mirror half chains, and the rail condensed through them (the mirror transform is orthogonal,
+    # so Φ_sᵀ G Φ_s = Σ_p Φ_pᵀ G_p Φ_p)
     K_f, C_f = system.foundation_chains
     m_s, m_b = np.split(system.foundation_mass, 2)
     S_ff = [k + ac * c for k, c in zip(K_f, C_f)]           # K + (4/dt²) M + (2/dt) C + the pads, as a chain
@@ -159,7 +160,9 @@ def build_stepper(system: System, dt_s: float, model: int) -> Stepper:
     maps, map_rows = sleeper_maps(Phi_mirror, order, H_blocks[0].shape[0])
     inv_ss, sb, off, mult, inv_d = (np.concatenate(parts) for parts in zip(*chains))
     damping = mirror_chain(C_f, pad=0.0)
-    real = np.arange(inv_ss.shape[0]) != (inv_ss.shape[0] - 1 if n_s % 2 else -1)   # not the odd padding
+    real = np.ones(inv_ss.shape[0], dtype=bool)
+    if n_s % 2:
+        real[-1] = False                                  # the odd half chain's padding element
     uniform = tuple(_uniform_value(values, name) for values, name in (
         (inv_ss[real], "1/ss"), (sb[real], "sb"), (m_s, "sleeper mass"), (m_b, "block mass"),
         (damping[0][real], "damping ss"), (damping[1][real], "damping sb")))
@@ -413,8 +416,8 @@ def newmark_loop(model, dt, speed, x_wheels0, n_steps, length, k,
                  out_z, out_f, out_s, out_mu, out_under, blowup_m):
     """March n_steps from (u, v, a); the state arrays are updated in place; returns the last good
     step (n_steps if none blew up). Inside, the rail is kept in `rail_order` ([even, odd] when the
-    track is symmetric), the foundation in mirror coordinates ((2, 2, h): mirror.py) and every
-    state as Newmark predictors (u, v̂, â): see `_advance`."""
+    track is symmetric), the foundation as (2, 2h) = [sleepers, blocks] × mirror coordinates
+    (mirror.foundation_to_mirror) and every state as Newmark predictors (u, v̂, â): see `_advance`."""
     nz = u_z0.shape[0]
     h = u_f.shape[1] // 2
     ns = u_s.shape[0]

@@ -93,7 +93,12 @@ class System:
 
     @cached_property
     def track_mass(self) -> np.ndarray:
-        return _read_only(np.diag(np.concatenate([self.vehicle_mass, np.diag(self.rail_mass), self.foundation_mass])))
+        out = np.zeros((self.n_dofs, self.n_dofs))
+        out[:10, :10] = np.diag(self.vehicle_mass)
+        out[self.rail, self.rail] = self.rail_mass
+        foundation = np.arange(self.foundation.start, self.foundation.stop)
+        out[foundation, foundation] = self.foundation_mass
+        return _read_only(out)
 
     @cached_property
     def track_damping(self) -> np.ndarray:

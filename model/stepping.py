@@ -260,41 +260,39 @@ def _matvec(A, x, y):
         y[i] = acc
 
 
+@numba.njit(cache=True, fastmath=True, nogil=True, inline="always")
+def _five_dots(a, x0, x1, x2, x3, x4):
+    """(a · x0, …, a · x4) for the loop's five columns [b'_z, φ(x_w1..4)]: five sums that share each
+    load of a."""
+    s0, s1, s2, s3, s4 = 0.0, 0.0, 0.0, 0.0, 0.0
+    for j in range(a.shape[0]):
+        aj = a[j]
+        s0 += aj * x0[j]
+        s1 += aj * x1[j]
+        s2 += aj * x2[j]
+        s3 += aj * x3[j]
+        s4 += aj * x4[j]
+    return s0, s1, s2, s3, s4
+
+
 @numba.njit(cache=True, fastmath=True, nogil=True)
 def _symmetric_times(A, XT, YT):
-    """YT = (A X)ᵀ = XT A for a symmetric A and the loop's five columns [b'_z, φ(x_w1..4)], stored
-    as rows of XT: BLAS for a large A; otherwise five sums per row of A share each load of it."""
+    """YT = (A X)ᵀ = XT A for a symmetric A and the loop's five columns stored as rows of XT: BLAS
+    for a large A, otherwise `_five_dots` per row of A."""
     if A.shape[0] * A.shape[1] >= 1024:
         np.dot(XT, A, YT)
         return
     x0, x1, x2, x3, x4 = XT[0], XT[1], XT[2], XT[3], XT[4]
     for i in range(A.shape[0]):
-        a = A[i]
-        s0, s1, s2, s3, s4 = 0.0, 0.0, 0.0, 0.0, 0.0
-        for j in range(A.shape[1]):
-            s0 += a[j] * x0[j]
-            s1 += a[j] * x1[j]
-            s2 += a[j] * x2[j]
-            s3 += a[j] * x3[j]
-            s4 += a[j] * x4[j]
-        YT[0, i], YT[1, i], YT[2, i], YT[3, i], YT[4, i] = s0, s1, s2, s3, s4
+        YT[0, i], YT[1, i], YT[2, i], YT[3, i], YT[4, i] = _five_dots(A[i], x0, x1, x2, x3, x4)
 
 
 @numba.njit(cache=True, fastmath=True, nogil=True)
 def _row_dots(P, YT, out):
-    """out[p, c] = P[p] · YT[c]: every probe against each of the five columns, the five sums of
-    a probe sharing each load of it."""
+    """out[p, c] = P[p] · YT[c]: every probe against each of the five columns."""
     y0, y1, y2, y3, y4 = YT[0], YT[1], YT[2], YT[3], YT[4]
     for p in range(P.shape[0]):
-        a = P[p]
-        s0, s1, s2, s3, s4 = 0.0, 0.0, 0.0, 0.0, 0.0
-        for i in range(P.shape[1]):
-            s0 += a[i] * y0[i]
-            s1 += a[i] * y1[i]
-            s2 += a[i] * y2[i]
-            s3 += a[i] * y3[i]
-            s4 += a[i] * y4[i]
-        out[p, 0], out[p, 1], out[p, 2], out[p, 3], out[p, 4] = s0, s1, s2, s3, s4
+        out[p, 0], out[p, 1], out[p, 2], out[p, 3], out[p, 4] = _five_dots(P[p], y0, y1, y2, y3, y4)
 
 
 @numba.njit(cache=True, fastmath=True, nogil=True)

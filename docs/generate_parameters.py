@@ -46,6 +46,9 @@ GROUP_SOURCES = {  # where the defaults of each group come from (docs/model.md, 
     "foundation": "paper, Table 1",
 }
 OWN_CHOICE = "vti default"
+FIELD_SOURCES = {  # fields of a group whose defaults are not the group's source (by name prefix)
+    ("foundation", "under_"): "vti default (docs/model.md, Resilient layers)",
+}
 DERIVED_NAMES = {  # accepted by Scenario.with_overrides (and so by --set) besides the fields
     "run.speed_kmh": "run.speed_m_s in km/h",
     "flat.depth_mm": "flat.depth_m in mm",
@@ -129,7 +132,10 @@ def parameters_markdown() -> str:
         for f in dataclasses.fields(cls):
             default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
             note = comments.get((cls.__name__, f.name), "").replace("|", "/") or "—"
-            source = GROUP_SOURCES.get(group, OWN_CHOICE)
+            source = next(
+                (text for (g, prefix), text in FIELD_SOURCES.items() if g == group and f.name.startswith(prefix)),
+                GROUP_SOURCES.get(group, OWN_CHOICE),
+            )
             rows.append(f"| `{group}.{f.name}` | {unit_of(f.name)} | {format_value(default)} | {note} | {source} |")
     lines = [BEGIN, "", *rows, ""]
     lines.append("Also accepted by name: " + ", ".join(f"`{k}` ({v})" for k, v in DERIVED_NAMES.items()) + ".")

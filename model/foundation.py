@@ -1,6 +1,7 @@
 """Pads, sleepers, ballast blocks, shear links and subgrade under N sleepers, sleeper by sleeper.
 
-Foundation DOFs are ordered ``[y_s1 … y_sN, y_bl1 … y_blN]``. Ballast block i is tied by shear to
+Foundation DOFs are ordered ``[y_s1 … y_sN, y_bl1 … y_blN]``, then one node per sleeper for each
+resilient layer present (under-sleeper pads, then an under-ballast mat). Ballast block i is tied by shear to
 its neighbours; blocks 1 and N to a fixed neighbour outside the model (docs/model.md), so on a
 uniform track every block sees 2 K_sh as in eq. (19). Every coefficient comes per sleeper (or per
 shear link) from `track.SleeperProperties`, so a heterogeneous track is assembled the same way.
@@ -24,50 +25,92 @@ def sleeper_positions(rail: Rail, foundation: Foundation) -> np.ndarray:
     return (np.arange(n_sleepers(rail, foundation)) + 0.5) * foundation.sleeper_spacing_m
 
 
+def layer_names(props: SleeperProperties) -> tuple[str, ...]:
+    """The resilient layers present, in the order of their nodes after the blocks."""
+    return tuple(
+        name
+        for name, present in (
+            ("under_sleeper_pad", props.has_under_sleeper_pads),
+            ("under_ballast_mat", props.has_under_ballast_mat),
+        )
+        if present
+    )
+
+
+def n_foundation_dofs(props: SleeperProperties) -> int:
+    return (2 + len(layer_names(props))) * props.n
+
+
 def foundation_masses(props: SleeperProperties) -> np.ndarray:
-    return np.concatenate([props.sleeper_mass_kg, props.ballast_mass_kg])
+    layers = [getattr(props, f"{name}_mass_kg") for name in layer_names(props)]
+    return np.concatenate([props.sleeper_mass_kg, props.ballast_mass_kg, *layers])
 
 
-def chain_elements(n: int) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+def chain_elements(props: SleeperProperties) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """The elements below the pads as (dofs, weights) of their relative-displacement vectors on
-    [y_s, y_bl] (dof −1: the fixed ground or a fixed outside neighbour): ballast s_i − b_i,
-    subgrade b_i, shear b_i − b_{i−1} for i = 1..N + 1 with b_0 and b_{N+1} fixed."""
+    [y_s, y_bl, layer nodes] (dof −1: the fixed ground or a fixed outside neighbour): ballast
+    s_i − b_i, subgrade b_i, shear b_i − b_{i−1} for i = 1..N + 1 with b_0 and b_{N+1} fixed.
+
+    A resilient layer puts a node in series (docs/model.md, Resilient layers): under-sleeper pads
+    between sleeper and ballast (s_i − p_i, then the ballast p_i − b_i), an under-ballast mat
+    between block and subgrade (b_i − m_i, then the subgrade m_i)."""
+    n = props.n
     i = np.arange(n)
     fixed = np.full(1, -1)
     blocks = np.concatenate([fixed, n + i, fixed])  # b_0 … b_{N+1}
-    return {
-        "ballast": (np.column_stack([i, n + i]), np.tile([1.0, -1.0], (n, 1))),
-        "subgrade": (np.column_stack([n + i, np.full(n, -1)]), np.tile([1.0, 0.0], (n, 1))),
+    node = {name: (2 + j) * n + i for j, name in enumerate(layer_names(props))}
+    ballast_top = node.get("under_sleeper_pad", i)
+    subgrade_top = node.get("under_ballast_mat", n + i)
+    pair = np.tile([1.0, -1.0], (n, 1))
+    elements = {
+        "ballast": (np.column_stack([ballast_top, n + i]), pair),
+        "subgrade": (np.column_stack([subgrade_top, np.full(n, -1)]), np.tile([1.0, 0.0], (n, 1))),
         "shear": (np.column_stack([blocks[1:], blocks[:-1]]), np.tile([1.0, -1.0], (n + 1, 1))),
     }
+    if "under_sleeper_pad" in node:
+        elements["under_sleeper_pad"] = (np.column_stack([i, node["under_sleeper_pad"]]), pair)
+    if "under_ballast_mat" in node:
+        elements["under_ballast_mat"] = (np.column_stack([n + i, node["under_ballast_mat"]]), pair)
+    return elements
 
 
-def _chain_matrix(n: int, ballast, subgrade, shear) -> np.ndarray:
-    """All elements below the pads in one assembly pass, each element with its own coefficient."""
-    elements = chain_elements(n)
-    kinds = (("ballast", ballast), ("subgrade", subgrade), ("shear", shear))
-    dofs = np.concatenate([elements[name][0] for name, _ in kinds])
-    weights = np.concatenate([elements[name][1] for name, _ in kinds])
-    coefficients = np.concatenate([np.broadcast_to(c, (len(elements[name][0]),)) for name, c in kinds])
-    return assemble_elements(dofs, weights, coefficients, 2 * n)
+def _chain_matrix(props: SleeperProperties, quantity: str) -> np.ndarray:
+    """All elements below the pads in one assembly pass, each with its own coefficient
+    (`quantity` "stiffness_N_m" or "damping_N_s_m")."""
+    elements = chain_elements(props)
+    dofs = np.concatenate([dofs for dofs, _ in elements.values()])
+    weights = np.concatenate([weights for _, weights in elements.values()])
+    coefficients = np.concatenate(
+        [np.broadcast_to(getattr(props, f"{name}_{quantity}"), (len(d),)) for name, (d, _) in elements.items()]
+    )
+    return assemble_elements(dofs, weights, coefficients, n_foundation_dofs(props))
 
 
 def foundation_stiffness(props: SleeperProperties) -> np.ndarray:
     """Stiffness of the foundation DOFs below the pads (the pads couple to the rail: see system.py)."""
-    return _chain_matrix(props.n, props.ballast_stiffness_N_m, props.subgrade_stiffness_N_m, props.shear_stiffness_N_m)
+    return _chain_matrix(props, "stiffness_N_m")
 
 
 def foundation_damping(props: SleeperProperties) -> np.ndarray:
-    return _chain_matrix(props.n, props.ballast_damping_N_s_m, props.subgrade_damping_N_s_m, props.shear_damping_N_s_m)
+    return _chain_matrix(props, "damping_N_s_m")
 
 
 def foundation_gravity_load(props: SleeperProperties, gravity_m_s2: float) -> np.ndarray:
     return -foundation_masses(props) * gravity_m_s2
 
 
-def ground_reaction_N(ballast_m: np.ndarray, ballast_velocity_m_s: np.ndarray, props: SleeperProperties) -> np.ndarray:
-    """Force into the ground (downward push positive) from each block's subgrade spring and damper."""
-    return -(props.subgrade_stiffness_N_m * ballast_m + props.subgrade_damping_N_s_m * ballast_velocity_m_s)
+def subgrade_top(foundation_values: np.ndarray, props: SleeperProperties) -> np.ndarray:
+    """The (..., N) values at the node the subgrade carries (the blocks, or the under-ballast mat's
+    nodes) from (..., n_foundation_dofs) values on [y_s, y_bl, layer nodes]."""
+    names = layer_names(props)
+    j = 2 + names.index("under_ballast_mat") if "under_ballast_mat" in names else 1
+    return foundation_values[..., j * props.n : (j + 1) * props.n]
+
+
+def ground_reaction_N(top_m: np.ndarray, top_velocity_m_s: np.ndarray, props: SleeperProperties) -> np.ndarray:
+    """Force into the ground (downward push positive) from each subgrade spring and damper, given the
+    displacement and velocity of the node it carries (`subgrade_top`)."""
+    return -(props.subgrade_stiffness_N_m * top_m + props.subgrade_damping_N_s_m * top_velocity_m_s)
 
 
 def end_shear_reaction_N(ballast_m: np.ndarray, props: SleeperProperties) -> np.ndarray:

@@ -141,13 +141,45 @@ def to_physical(x, kind, scale, index, out):
 
 
 @kernel
-def record_foundation(u_s, u_b, vh_b, ac, coef, kind, scale, index, force, record):
+def layer_loads(layers, u_p, vh_p, ah_p, vh_s, vh_b, f_s, f_b, r_p, load_s, load_b):
+    """The resilient layers' nodes eliminated into the chain's loads (layer_chain.py): per node
+    r_p = F_p + m â_p + C_pp v̂_p + C_ps v̂_s + C_pb v̂_b, and the sleepers' and blocks' loads
+    f + C_sp v̂_p − g r_p. `layers` is (L, 8, 2h) with the rows of layer_chain."""
+    n = f_s.shape[0]
+    for k in range(n):
+        load_s[k], load_b[k] = f_s[k], f_b[k]
+    for layer in range(layers.shape[0]):
+        c = layers[layer]
+        for k in range(n):
+            vp = vh_p[layer, k]
+            r = c[7, k] + c[0, k] * ah_p[layer, k] + c[1, k] * vp + c[2, k] * vh_s[k] + c[3, k] * vh_b[k]
+            r_p[layer, k] = r
+            load_s[k] += c[2, k] * vp - c[4, k] * r
+            load_b[k] += c[3, k] * vp - c[5, k] * r
+
+
+@kernel
+def advance_layers(layers, r_p, u_s, u_b, u_p, vh_p, ah_p, c4):
+    """Each node from its sleeper's and block's new positions, p = r_p/S_pp − g_s s − g_b b, and its
+    Newmark update in predictor form (as advance_foundation)."""
+    for layer in range(layers.shape[0]):
+        c = layers[layer]
+        for k in range(u_s.shape[0]):
+            up = r_p[layer, k] * c[6, k] - c[4, k] * u_s[k] - c[5, k] * u_b[k]
+            u_p[layer, k] = up
+            vp = c4 * up - vh_p[layer, k]
+            vh_p[layer, k] = vp
+            ah_p[layer, k] = c4 * vp - ah_p[layer, k]
+
+
+@kernel
+def record_foundation(u_s, u_b, u_top, vh_top, ac, coef, kind, scale, index, force, record):
     """The step's record in physical sleeper order: sleepers, blocks, and the subgrade force
-    −(k u_b + c v_b) (v = v̂ − (2/dt) u), N values each; `force` is scratch."""
+    −(k u + c v) of the node the subgrade carries (v = v̂ − (2/dt) u), N values each; `force` is scratch."""
     n = record.shape[0] // 3
     ksg, csg = coef[8], coef[9]
-    for k in range(u_b.shape[0]):
-        force[k] = -(coefficient(ksg, k) * u_b[k] + coefficient(csg, k) * (vh_b[k] - ac * u_b[k]))
+    for k in range(u_top.shape[0]):
+        force[k] = -(coefficient(ksg, k) * u_top[k] + coefficient(csg, k) * (vh_top[k] - ac * u_top[k]))
     to_physical(u_s, kind, scale, index, record[:n])
     to_physical(u_b, kind, scale, index, record[n : 2 * n])
     to_physical(force, kind, scale, index, record[2 * n :])

@@ -141,6 +141,9 @@ class Rail:
         return 2 + 2 * self.n_harmonics
 
 
+LAYER_STIFFNESSES = ("under_sleeper_pad_stiffness_N_m", "under_ballast_mat_stiffness_N_m")
+
+
 @dataclass(frozen=True)
 class Foundation:
     """Discrete support under the rail: pads, sleepers, ballast blocks, shear links, subgrade."""
@@ -156,10 +159,25 @@ class Foundation:
     subgrade_damping_N_s_m: float = 31.15e3  # C_sg
     shear_stiffness_N_m: float = 147e6  # K_sh
     shear_damping_N_s_m: float = 80e3  # C_sh
+    # resilient layers (docs/model.md, Resilient layers): stiffness 0 means no layer
+    under_sleeper_pad_stiffness_N_m: float = 0.0  # USP, in series between sleeper and ballast
+    under_sleeper_pad_damping_N_s_m: float = 0.0  # its damper, in parallel with the pad's spring
+    under_sleeper_pad_mass_kg: float = 3.5  # lumped at the pad's lower face (half sleeper)
+    under_ballast_mat_stiffness_N_m: float = 0.0  # UBM, in series between ballast block and subgrade
+    under_ballast_mat_damping_N_s_m: float = 0.0  # its damper, in parallel with the mat's spring
+    under_ballast_mat_mass_kg: float = 20.0  # lumped at the mat's lower face (half block)
 
     def __post_init__(self):
-        # shear links may be absent (0): the blocks then stand on the subgrade alone
-        _check_bounds(self, tuple(f.name for f in fields(self)), low_zero=("shear_stiffness_N_m",))
+        # shear links and resilient layers may be absent (0): the blocks then stand on the subgrade alone
+        _check_bounds(self, tuple(f.name for f in fields(self)), low_zero=("shear_stiffness_N_m",) + LAYER_STIFFNESSES)
+
+    @property
+    def has_under_sleeper_pads(self) -> bool:
+        return self.under_sleeper_pad_stiffness_N_m > 0
+
+    @property
+    def has_under_ballast_mat(self) -> bool:
+        return self.under_ballast_mat_stiffness_N_m > 0
 
     def scaled(
         self, pad: float = 1.0, ballast: float = 1.0, subgrade: float = 1.0, shear: float = 1.0, foundation: float = 1.0

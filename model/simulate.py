@@ -80,6 +80,12 @@ def _loop_state(system: System, stepper: Stepper, u, v, a, mu0) -> LoopState:
     def foundation(x):
         return np.ascontiguousarray(layout.to_layout(x[system.foundation].reshape(2, -1)).reshape(2, -1))
 
+    def layer_nodes(x):
+        if system.n_layers == 0:
+            return np.zeros((0, 2 * layout.h))
+        nodes = x[system.layer_nodes].reshape(system.n_layers, -1)
+        return np.ascontiguousarray(layout.to_layout(nodes).reshape(system.n_layers, -1))
+
     rail_at_sleepers = system.sleeper_basis @ vh[system.rail]
     return LoopState(
         u_z=np.ascontiguousarray(u[system.rail][order]),
@@ -89,6 +95,9 @@ def _loop_state(system: System, stepper: Stepper, u, v, a, mu0) -> LoopState:
         vh_f=foundation(vh),
         ah_f=foundation(ah),
         ys_vh=np.ascontiguousarray(layout.to_layout(rail_at_sleepers).reshape(-1)),
+        u_p=layer_nodes(u),
+        vh_p=layer_nodes(vh),
+        ah_p=layer_nodes(ah),
         u_s=np.ascontiguousarray(u[rows]),
         vh_s=np.ascontiguousarray(vh[rows]),
         ah_s=np.ascontiguousarray(ah[rows]),
@@ -160,7 +169,10 @@ def integrate(
     )
     record.z[0], record.s[0] = u[system.rail], u[rows]
     record.f[0, : 2 * n_sl] = u[system.foundation]
-    record.f[0, 2 * n_sl :] = fnd.ground_reaction_N(u[system.ballast], v[system.ballast], system.sleeper_props)
+    props = system.sleeper_props
+    record.f[0, 2 * n_sl :] = fnd.ground_reaction_N(
+        fnd.subgrade_top(u[system.below_pads], props), fnd.subgrade_top(v[system.below_pads], props), props
+    )
     record.mu[0] = static_force
     record.under[0] = system.rail_basis_at(x_w[0]) @ u[system.rail]
     excitation = Excitation(

@@ -11,6 +11,7 @@ from . import foundation as fnd
 from .chain import solve_with_chain
 from .contact_laws import HERTZ, contact_law
 from .errors import DivergenceError
+from .layer_chain import eliminate_nodes
 from .parameters import RAIL_END_CLEARANCE_M, Scenario
 from .system import System, build_system
 from .vehicle import WHEELS, wheel_positions
@@ -54,7 +55,8 @@ class StaticSolution:
     def ground_reaction_N(self) -> float:
         """Total force into the ground: subgrade springs plus the end blocks' shear ties (downward positive)."""
         props = self.system.sleeper_props
-        subgrade = fnd.ground_reaction_N(self.ballast_m, np.zeros_like(self.ballast_m), props).sum()
+        top = fnd.subgrade_top(self.coordinates[self.system.below_pads], props)
+        subgrade = fnd.ground_reaction_N(top, np.zeros_like(top), props).sum()
         return float(subgrade + fnd.end_shear_reaction_N(self.ballast_m, props))
 
     def summary(self) -> dict:
@@ -95,7 +97,7 @@ def static_solution(
         q, force = _hertz_equilibrium(system, scenario, x_w, r, law)
     elif not law.rigid:
         K = system.stiffness_matrix(x_w)
-        q = solve_with_chain(K, system.gravity_load + system.contact_irregularity_load(x_w, r), system.n_sleepers)
+        q = _solve(system, K, system.gravity_load + system.contact_irregularity_load(x_w, r))
         a = system.contact_vectors(x_w)
         force = scenario.vehicle.contact_stiffness_N_m * (a @ q + r)
     else:
@@ -103,9 +105,7 @@ def static_solution(
         keep = contact.kept_dofs(system)
         W = contact.wheel_rows(system, x_w)
         K_red = contact.project(K, keep, W, W)
-        q_red = solve_with_chain(
-            K_red, contact.reduced_load(system, x_w, system.gravity_load, r, 0 * r, 0 * r), system.n_sleepers
-        )
+        q_red = _solve(system, K_red, contact.reduced_load(system, x_w, system.gravity_load, r, 0 * r, 0 * r))
         q = contact.expand(system, q_red, x_w, r)
         # constraint force from each wheel's own equation: P = M_w g + (K q)_w − F_w without M ÿ
         w = list(WHEELS)
@@ -113,6 +113,16 @@ def static_solution(
     return StaticSolution(
         scenario=scenario, x_car_m=x_car, x_wheels_m=x_w, coordinates=q, contact_force_N=force, system=system
     )
+
+
+def _solve(system: System, K: np.ndarray, F: np.ndarray) -> np.ndarray:
+    """K q = F for the global K (or Model 2's reduced one): the resilient layers' nodes (the trailing
+    coordinates, layer_chain.py) eliminated first, then the sleeper–block chain (chain.py)."""
+    n_nodes = system.n_layers * system.n_sleepers
+    if n_nodes == 0:
+        return solve_with_chain(K, F, system.n_sleepers)
+    K_red, F_red, back = eliminate_nodes(K, F, n_nodes)
+    return back(solve_with_chain(K_red, F_red, system.n_sleepers))
 
 
 def _hertz_equilibrium(system: System, scenario: Scenario, x_w, r, law, tolerance: float = 1e-10):
@@ -127,7 +137,7 @@ def _hertz_equilibrium(system: System, scenario: Scenario, x_w, r, law, toleranc
         offset = force - stiffness * delta
         K = system.stiffness_matrix(x_w, stiffness)
         load = system.gravity_load - a.T @ (stiffness * r) - a.T @ offset
-        q = solve_with_chain(K, load, system.n_sleepers)
+        q = _solve(system, K, load)
         delta = a @ q + r
         new = law.static_force_N(delta, scenario.vehicle)
         converged = np.abs(new - force).max() <= tolerance * np.abs(new).max()

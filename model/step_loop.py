@@ -24,7 +24,13 @@ import numpy as np
 
 from .compiled import kernel
 from .contact_laws import LINEAR, contact_force
-from .foundation_step import advance_foundation, foundation_load_on_rail, record_foundation
+from .foundation_step import (
+    advance_foundation,
+    advance_layers,
+    foundation_load_on_rail,
+    layer_loads,
+    record_foundation,
+)
 from .step_kernels import advance, columns_times, matvec, probes, row_dots, rows_dot_add, solve_small, symmetric_times
 
 OK, DIVERGED, NO_CONTACT_CONVERGENCE = 0, 1, 2
@@ -56,6 +62,8 @@ class FoundationOps(NamedTuple):
     kind: int  # foundation_layout.MIRROR or TWISTED
     scale: np.ndarray  # (h,) mirror scale
     index: np.ndarray  # (2h,) physical sleeper of each element (TWISTED record)
+    layers: np.ndarray  # (L, 8, 2h) the resilient layers' nodes (layer_chain.py); L = 0: none
+    ground_layer: int  # the layer whose nodes the subgrade carries (−1: the blocks)
 
 
 class VehicleOps(NamedTuple):
@@ -99,6 +107,9 @@ class LoopState(NamedTuple):
     vh_f: np.ndarray
     ah_f: np.ndarray
     ys_vh: np.ndarray  # (2h,) rail at the sleepers, velocity predictor
+    u_p: np.ndarray  # (L, 2h) resilient-layer nodes × layout
+    vh_p: np.ndarray
+    ah_p: np.ndarray
     u_s: np.ndarray
     vh_s: np.ndarray
     ah_s: np.ndarray
@@ -185,18 +196,38 @@ def advance_steps(start, stop, rail, fnd, veh, contact, excitation, state, recor
     bz, new_z, ys_new = np.zeros(nz), np.zeros(nz), np.zeros(2 * h)
     w_s, w_b, pad_v, r_s = np.zeros(2 * h), np.zeros(2 * h), np.zeros(2 * h), np.zeros(2 * h)
     pad_load, force = np.zeros(2 * h), np.zeros(2 * h)
+    n_layers = fnd.layers.shape[0]
+    r_p, load_s, load_b = np.zeros((n_layers, 2 * h)), np.zeros(2 * h), np.zeros(2 * h)
+    f_load = fnd.load if n_layers == 0 else (load_s, load_b)
+    u_top, vh_top = fu_b, fvh_b
+    if fnd.ground_layer >= 0:
+        u_top, vh_top = state.u_p[fnd.ground_layer], state.vh_p[fnd.ground_layer]
     b_s, cvs, q_s, new_s = np.zeros(ns), np.zeros(ns), np.zeros(ns), np.zeros(ns)
     small, rhs, m0 = np.zeros((n_w, n_w)), np.zeros(n_w), np.zeros(n_w)
     work, jac, delta = np.zeros(n_w), np.zeros((n_w, n_w)), np.zeros(n_w)
     for step in range(start + 1, stop + 1):
         t = step * dt
         # ---------------- condensed foundation and the rail's right-hand side b'_z
+        if n_layers > 0:
+            layer_loads(
+                fnd.layers,
+                state.u_p,
+                state.vh_p,
+                state.ah_p,
+                fvh_s,
+                fvh_b,
+                fnd.load[0],
+                fnd.load[1],
+                r_p,
+                load_s,
+                load_b,
+            )
         foundation_load_on_rail(
             fnd.chain,
             fnd.middle,
             fnd.damping,
             fnd.coef,
-            fnd.load,
+            f_load,
             fvh_s,
             fvh_b,
             fah_s,
@@ -297,7 +328,11 @@ def advance_steps(start, stop, rail, fnd, veh, contact, excitation, state, recor
         advance_foundation(
             fnd.chain, fnd.middle, fnd.coef, ys_new, w_s, w_b, fu_s, fu_b, fvh_s, fvh_b, fah_s, fah_b, ys_vh, c4
         )
-        record_foundation(fu_s, fu_b, fvh_b, ac, fnd.coef, fnd.kind, fnd.scale, fnd.index, force, record.f[step])
+        if n_layers > 0:
+            advance_layers(fnd.layers, r_p, fu_s, fu_b, state.u_p, state.vh_p, state.ah_p, c4)
+        record_foundation(
+            fu_s, fu_b, u_top, vh_top, ac, fnd.coef, fnd.kind, fnd.scale, fnd.index, force, record.f[step]
+        )
         advance(new_z, u_z, vh_z, ah_z, c4)
         advance(new_s, u_s, vh_s, ah_s, c4)
         ok = True

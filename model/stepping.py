@@ -16,9 +16,11 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
+from . import foundation as fnd
 from .chain import factor_parts, sleeper_compliance
 from .contact_laws import HERTZ, ContactLaw
 from .foundation_layout import FoundationLayout
+from .layer_chain import INV_S_PP, LOAD
 from .step_loop import ContactOps, FoundationOps, RailOps, VehicleOps
 from .system import System
 from .vehicle import WHEELS
@@ -107,10 +109,13 @@ def foundation_operators(system: System, dt_s: float, layout: FoundationLayout) 
     props = system.sleeper_props
     kp_eff = props.pad_stiffness_N_m + ac * props.pad_damping_N_s_m
     K_f, C_f = system.foundation_chains
-    m_s, m_b = np.split(system.foundation_mass, 2)
+    n = system.n_sleepers
+    m_s, m_b = system.foundation_mass[:n], system.foundation_mass[n : 2 * n]
     S_ff = [k + ac * c for k, c in zip(K_f, C_f)]  # K + (4/dt²) M + (2/dt) C + the pads, as a chain
     S_ff[0] = S_ff[0] + am * m_s + kp_eff
     S_ff[2] = S_ff[2] + am * m_b
+    layers = system.layer_couplings
+    S_ff = layers.condensed_chain(S_ff, layers.step_matrix(dt_s))  # the layers' nodes eliminated
     # ---- the rail condensed through the foundation: S_zz − kp Φᵀ (S_ff⁻¹)_ss kp Φ
     Phi = system.sleeper_basis
     compliance = sleeper_compliance(factor_parts(*S_ff))
@@ -142,8 +147,29 @@ def foundation_operators(system: System, dt_s: float, layout: FoundationLayout) 
         kind=layout.kind,
         scale=layout.record_scale,
         index=layout.element_index,
+        layers=_layer_elements(layers.step_coefficients(dt_s, system.scenario.run.gravity_m_s2), layout),
+        ground_layer=_ground_layer(system),
     )
     return ops, S_cond
+
+
+def _layer_elements(coefficients: np.ndarray, layout: FoundationLayout) -> np.ndarray:
+    """(L, 8, N) per-sleeper layer coefficients → (L, 8, 2h) at the layout's elements; a padding
+    element gets an inert node (1/S_pp = 1, nothing else). The nodes' weights are a load vector,
+    transformed as one (foundation_layout.to_layout), the rest are coefficients."""
+    out = np.zeros(coefficients.shape[:2] + (2 * layout.h,))
+    for layer, rows in enumerate(coefficients):
+        for row, values in enumerate(rows):
+            if row == LOAD:
+                out[layer, row] = layout.to_layout(values).reshape(-1)
+            else:
+                out[layer, row] = layout.element_values(values, padding=1.0 if row == INV_S_PP else 0.0)
+    return out
+
+
+def _ground_layer(system: System) -> int:
+    names = fnd.layer_names(system.sleeper_props)
+    return names.index("under_ballast_mat") if "under_ballast_mat" in names else -1
 
 
 def rail_operators(system: System, S_cond: np.ndarray, layout: FoundationLayout) -> RailOps:

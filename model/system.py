@@ -1,6 +1,7 @@
 """The coupled vehicle–track system: its constant pieces and the global matrices at any instant.
 
-Global coordinates (Model 1): ``q = [vehicle (10), rail z (2 + 2k), sleepers (N), ballast (N)]``.
+Global coordinates (Model 1): ``q = [vehicle (10), rail z (2 + 2k), sleepers (N), ballast (N)]``,
+then one node per sleeper for each resilient layer present (foundation.py).
 The rail pads couple z to the sleepers through the fixed sleeper interpolation
 ``Φ_s = φ(x_i)ᵀ`` (the paper's L of eq. 24); the four contacts couple z to the wheels at
 moving points. `full_matrices` assembles everything densely from relative-displacement vectors;
@@ -20,6 +21,7 @@ from . import foundation as fnd
 from . import vehicle as veh
 from .chain import chain_parts
 from .errors import ParameterError
+from .layer_chain import LayerCouplings, layer_couplings
 from .parameters import Scenario
 from .rail_basis import rail_basis
 from .rail_matrices import rail_mass_matrix, rail_stiffness_matrix, rail_weight_load
@@ -42,14 +44,19 @@ class System:
     rail_mass: np.ndarray  # (n_rail, n_rail), diagonal
     rail_stiffness: np.ndarray
     sleeper_props: SleeperProperties  # the foundation's coefficients sleeper by sleeper
-    foundation_mass: np.ndarray  # (2N,) diagonal
-    foundation_stiffness: np.ndarray  # (2N, 2N) below the pads
+    foundation_mass: np.ndarray  # (n_f,) diagonal: sleepers, blocks, resilient-layer nodes
+    foundation_stiffness: np.ndarray  # (n_f, n_f) below the pads
     foundation_damping: np.ndarray
     gravity_load: np.ndarray  # (n,) global
 
     @property
     def n_dofs(self) -> int:
-        return 10 + self.n_rail + 2 * self.n_sleepers
+        return 10 + self.n_rail + self.foundation_mass.shape[0]
+
+    @property
+    def n_layers(self) -> int:
+        """Resilient layers present (each adds one node per sleeper after the blocks)."""
+        return self.foundation_mass.shape[0] // self.n_sleepers - 2
 
     @property
     def rail(self) -> slice:
@@ -61,11 +68,21 @@ class System:
 
     @property
     def ballast(self) -> slice:
-        return slice(10 + self.n_rail + self.n_sleepers, self.n_dofs)
+        return slice(10 + self.n_rail + self.n_sleepers, 10 + self.n_rail + 2 * self.n_sleepers)
 
     @property
     def foundation(self) -> slice:
+        """Sleepers and blocks (the chain the structured route sweeps)."""
+        return slice(10 + self.n_rail, 10 + self.n_rail + 2 * self.n_sleepers)
+
+    @property
+    def below_pads(self) -> slice:
+        """Sleepers, blocks and the resilient layers' nodes."""
         return slice(10 + self.n_rail, self.n_dofs)
+
+    @property
+    def layer_nodes(self) -> slice:
+        return slice(10 + self.n_rail + 2 * self.n_sleepers, self.n_dofs)
 
     def rail_basis_at(self, x_m, derivative: int = 0) -> np.ndarray:
         rail = self.scenario.rail
@@ -98,8 +115,8 @@ class System:
         out = np.zeros((self.n_dofs, self.n_dofs))
         out[:10, :10] = np.diag(self.vehicle_mass)
         out[self.rail, self.rail] = self.rail_mass
-        foundation = np.arange(self.foundation.start, self.foundation.stop)
-        out[foundation, foundation] = self.foundation_mass
+        below = np.arange(self.below_pads.start, self.below_pads.stop)
+        out[below, below] = self.foundation_mass
         return _read_only(out)
 
     @cached_property
@@ -124,17 +141,25 @@ class System:
         out[:10, :10] = vehicle
         if rail is not None:
             out[self.rail, self.rail] = rail
-        out[self.foundation, self.foundation] = foundation
+        out[self.below_pads, self.below_pads] = foundation
         pads, G = gram(self.pad_vectors(), self.n_dofs, pad_coefficients)
         out[pads] += G
         return _read_only(out)
 
     @cached_property
     def foundation_chains(self) -> tuple[tuple, tuple]:
-        """(K_f, C_f) as chain diagonals (ss, sb, bb, off) (chain.chain_parts): what the structured
-        route builds its foundation from, extracted (and checked) once per System."""
+        """(K_f, C_f) on sleepers and blocks as chain diagonals (ss, sb, bb, off) (chain.chain_parts):
+        what the structured route builds its foundation from, extracted (and checked) once per System."""
         n = self.n_sleepers
-        return chain_parts(self.foundation_stiffness, n), chain_parts(self.foundation_damping, n)
+        f = slice(0, 2 * n)
+        return chain_parts(self.foundation_stiffness[f, f], n), chain_parts(self.foundation_damping[f, f], n)
+
+    @cached_property
+    def layer_couplings(self) -> LayerCouplings:
+        """Each resilient-layer node's coefficients (layer_chain.py), extracted once per System."""
+        return layer_couplings(
+            self.foundation_mass, self.foundation_stiffness, self.foundation_damping, self.n_sleepers
+        )
 
     def full_matrices(self, x_wheels_m, contact_stiffness_N_m: float | None = None):
         """Dense (M, C, K) of Model 1 with the wheels at `x_wheels_m`.
@@ -162,7 +187,8 @@ def _read_only(matrix: np.ndarray) -> np.ndarray:
 def check_fits_in_memory(scenario: Scenario, n_steps: int = 0) -> None:
     """Refuse a k (or a run) whose dense matrices and histories would not fit comfortably in memory."""
     n_z = scenario.rail.n_coords
-    n_f = 2 * round(scenario.rail.length_m / scenario.foundation.sleeper_spacing_m)
+    f = scenario.foundation
+    n_f = (2 + f.has_under_sleeper_pads + f.has_under_ballast_mat) * round(scenario.rail.length_m / f.sleeper_spacing_m)
     n = 10 + n_z + n_f
     bytes_needed = 8 * (8 * n * n + (n_steps + 1) * (n_z + 1.5 * n_f + 30))
     try:

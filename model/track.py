@@ -29,6 +29,10 @@ ZONE_FACTORS = {
     "shear_damping_factor": ("shear_damping_N_s_m",),
     "sleeper_mass_factor": ("sleeper_mass_kg",),
     "ballast_mass_factor": ("ballast_mass_kg",),
+    "under_sleeper_pad_factor": ("under_sleeper_pad_stiffness_N_m",),
+    "under_sleeper_pad_damping_factor": ("under_sleeper_pad_damping_N_s_m",),
+    "under_ballast_mat_factor": ("under_ballast_mat_stiffness_N_m",),
+    "under_ballast_mat_damping_factor": ("under_ballast_mat_damping_N_s_m",),
 }
 FACTOR_RANGE = (0.01, 100.0)
 
@@ -126,10 +130,24 @@ class SleeperProperties:
     subgrade_damping_N_s_m: np.ndarray
     shear_stiffness_N_m: np.ndarray  # (N + 1,): link j joins block j − 1 and block j (−1, N: fixed)
     shear_damping_N_s_m: np.ndarray
+    under_sleeper_pad_stiffness_N_m: np.ndarray  # 0 everywhere: no under-sleeper pads
+    under_sleeper_pad_damping_N_s_m: np.ndarray
+    under_sleeper_pad_mass_kg: np.ndarray
+    under_ballast_mat_stiffness_N_m: np.ndarray  # 0 everywhere: no under-ballast mat
+    under_ballast_mat_damping_N_s_m: np.ndarray
+    under_ballast_mat_mass_kg: np.ndarray
 
     @property
     def n(self) -> int:
         return len(self.x_m)
+
+    @property
+    def has_under_sleeper_pads(self) -> bool:
+        return bool(np.any(self.under_sleeper_pad_stiffness_N_m > 0))
+
+    @property
+    def has_under_ballast_mat(self) -> bool:
+        return bool(np.any(self.under_ballast_mat_stiffness_N_m > 0))
 
     def is_uniform(self) -> bool:
         """Every sleeper, block and inner link alike (the end ties may differ only with the inner links)."""

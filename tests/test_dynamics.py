@@ -9,6 +9,7 @@ import pytest
 from dense_reference import dense_newmark
 
 from vti.model import DivergenceError, build_system, integrate, preset, simulate, static_solution
+from vti.model import foundation as fnd
 from vti.model.contact_laws import contact_law
 from vti.model.foundation_layout import MIRROR, TWISTED
 from vti.model.simulate import initial_state
@@ -18,35 +19,43 @@ from vti.model.track import Zone
 SOFT_SPOT = Zone(20.0, 23.0, {"subgrade_factor": 0.3, "pad_factor": 2.0, "ballast_damping_factor": 0.5})
 MIRRORED_SPOTS = (Zone(20.0, 23.0, {"subgrade_factor": 0.3}), Zone(67.0, 70.0, {"subgrade_factor": 0.3}))
 TRANSITION = Zone(40.0, 52.0, {"subgrade_factor": 4.0, "shear_factor": 3.0, "sleeper_mass_factor": 1.5}, ramp_m=3.0)
+USP = {"foundation.under_sleeper_pad_stiffness_N_m": 52.5e6, "foundation.under_sleeper_pad_damping_N_s_m": 41.8e3}
+UBM = {"foundation.under_ballast_mat_stiffness_N_m": 30e6, "foundation.under_ballast_mat_damping_N_s_m": 23.9e3}
+SOFT_MAT = Zone(20.0, 23.0, {"under_ballast_mat_factor": 0.3, "under_sleeper_pad_damping_factor": 2.0})
 
 
 @pytest.mark.parametrize("model", [1, 2, "hertz"])
 @pytest.mark.parametrize(
-    "name, length_m, spacing_m, zones, route",
+    "name, length_m, spacing_m, zones, route, layers",
     [
-        ("paper", 90.0, 0.6, (), MIRROR),
-        ("paper", 89.4, 0.6, (), MIRROR),
-        ("paper", 90.0, 0.65, (), MIRROR),
-        ("paper", 90.0, 0.6, (SOFT_SPOT,), TWISTED),
-        ("paper", 89.4, 0.6, (TRANSITION,), TWISTED),
-        ("paper", 90.0, 0.6, MIRRORED_SPOTS, MIRROR),
-        ("converged", 90.0, 0.6, (), MIRROR),
+        ("paper", 90.0, 0.6, (), MIRROR, {}),
+        ("paper", 89.4, 0.6, (), MIRROR, {}),
+        ("paper", 90.0, 0.65, (), MIRROR, {}),
+        ("paper", 90.0, 0.6, (SOFT_SPOT,), TWISTED, {}),
+        ("paper", 89.4, 0.6, (TRANSITION,), TWISTED, {}),
+        ("paper", 90.0, 0.6, MIRRORED_SPOTS, MIRROR, {}),
+        ("converged", 90.0, 0.6, (), MIRROR, {}),
+        ("paper", 89.4, 0.6, (), MIRROR, USP),
+        ("paper", 90.0, 0.6, (SOFT_MAT,), TWISTED, {**USP, **UBM}),
     ],
     ids=[
         "symmetric-track", "symmetric-track-odd-N", "asymmetric-layout", "soft-spot", "transition-odd-N",
-        "mirrored-soft-spots", "converged-default",
+        "mirrored-soft-spots", "converged-default", "under-sleeper-pads-odd-N", "both-layers-soft-mat",
     ],
 )  # fmt: skip
-def test_structured_stepper_equals_dense_reference_newmark(model, name, length_m, spacing_m, zones, route):
+def test_structured_stepper_equals_dense_reference_newmark(model, name, length_m, spacing_m, zones, route, layers):
     """Two routes through the same equations: the condensed stepper on the foundation's two half
     chains and textbook dense Newmark. 149 sleepers make the middle one its own mirror image; 0.65 m
     sleepers do not fill the rail symmetrically, so the rail's even/odd split is not used; a soft
     spot or a transition breaks the mirror symmetry, so the chain is solved twisted; two mirrored
     soft spots keep it (per-sleeper coefficients on the mirror route); the default preset (k = 150)
-    checks the split on sines whose rounding grows with the harmonic."""
+    checks the split on sines whose rounding grows with the harmonic. Resilient layers add nodes
+    that the stepper eliminates into the chain each step and the dense route carries as coordinates;
+    with a mat the subgrade hangs on the mat's nodes, so the force into the ground is compared too."""
     s = preset(
         name,
         {
+            **layers,
             "run.model": model,
             "run.speed_kmh": 100,
             "flat.depth_mm": 2,
@@ -76,6 +85,19 @@ def test_structured_stepper_equals_dense_reference_newmark(model, name, length_m
         np.abs(fast.sleeper_m[: n + 1] - coords[:, system.sleepers]).max()
         <= 1e-8 * np.abs(coords[:, system.sleepers]).max()
     )
+    ground = _dense_ground_force_N(system, coords, fast.dt_s)
+    assert np.abs(fast.subgrade_force_N[: n + 1] - ground).max() <= 1e-8 * np.abs(ground).max()
+
+
+def _dense_ground_force_N(system, coords, dt_s):
+    """The subgrade force from dense coordinates, the velocities rebuilt by Newmark's own update
+    v_{n+1} = (2/dt)(u_{n+1} − u_n) − v_n from rest (the foundation starts static)."""
+    below = coords[:, system.below_pads]
+    velocity = np.zeros_like(below)
+    for step in range(1, len(below)):
+        velocity[step] = 2 / dt_s * (below[step] - below[step - 1]) - velocity[step - 1]
+    props = system.sleeper_props
+    return fnd.ground_reaction_N(fnd.subgrade_top(below, props), fnd.subgrade_top(velocity, props), props)
 
 
 def test_initial_accelerations_satisfy_the_equations_of_motion():

@@ -15,14 +15,13 @@ RESILIENT_LAYER_FIELDS = {
     "ubm": ("under_ballast_mat_stiffness_N_m", "under_ballast_mat_damping_N_s_m"),
 }
 FOUNDATION_FIELDS = {f.name for f in dataclasses.fields(Foundation)}
-HAS_RESILIENT_LAYERS = all(set(names) <= FOUNDATION_FIELDS for names in RESILIENT_LAYER_FIELDS.values())
 
 
 def test_the_documented_packages_exist():
     assert {"ballasted", "soft-pads", "soft-subgrade", "stiff-subgrade", "usp", "ubm"} <= set(package_names())
 
 
-@pytest.mark.parametrize("name", sorted(set(package_names()) - set(RESILIENT_LAYER_FIELDS)))
+@pytest.mark.parametrize("name", sorted(package_names()))
 def test_every_value_of_a_package_has_a_source_and_is_a_valid_foundation(name):
     package = load_package(name)
     assert package.source and package.description
@@ -33,9 +32,7 @@ def test_every_value_of_a_package_has_a_source_and_is_a_valid_foundation(name):
 
 def test_the_default_package_is_the_papers_track():
     ballasted = load_package("ballasted")
-    assert set(ballasted.foundation) == FOUNDATION_FIELDS - {
-        n for names in RESILIENT_LAYER_FIELDS.values() for n in names
-    }
+    assert set(ballasted.foundation) == {name for name in FOUNDATION_FIELDS if not name.startswith("under_")}
     for name in ("paper", "converged"):
         assert ballasted.apply(preset(name)).foundation == preset(name).foundation
 
@@ -70,9 +67,6 @@ def test_resilient_layers_follow_their_bedding_modulus_and_loss_factor(name, bed
     assert damping == pytest.approx(0.15 * stiffness / (2 * math.pi * 30), rel=1e-3)
 
 
-@pytest.mark.skipif(
-    not HAS_RESILIENT_LAYERS, reason="vti.model.parameters.Foundation has no resilient-layer fields yet"
-)
 @pytest.mark.parametrize("name", sorted(RESILIENT_LAYER_FIELDS))
 def test_usp_and_ubm_set_their_resilient_layer_on_the_ballasted_track(name):
     package = load_package(name)
@@ -80,13 +74,6 @@ def test_usp_and_ubm_set_their_resilient_layer_on_the_ballasted_track(name):
     for field_name in RESILIENT_LAYER_FIELDS[name]:
         assert package.foundation[field_name] > 0
     assert {k: v for k, v in package.foundation.items() if k in ballasted} == ballasted
-
-
-@pytest.mark.skipif(HAS_RESILIENT_LAYERS, reason="Foundation has the resilient-layer fields")
-@pytest.mark.parametrize("name", sorted(RESILIENT_LAYER_FIELDS))
-def test_a_version_without_resilient_layers_refuses_usp_and_ubm_by_field_name(name):
-    with pytest.raises(ParameterError, match=rf"package '{name}': foundation\.under_\w+ is not a parameter"):
-        load_package(name)
 
 
 def test_the_loader_refuses_unknown_fields_and_values_without_a_source():

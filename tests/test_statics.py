@@ -109,3 +109,40 @@ def test_a_wheel_at_the_end_clearance_deflects_like_one_in_mid_rail(converged):
     assert abs(near / middle - 1) < 0.01
     with pytest.raises(ParameterError, match="at least 4 m from the rail's ends"):
         static_solution(converged, RAIL_END_CLEARANCE_M - 0.5 - offset)
+
+
+def _rail_deflection_under_a_point_load_m(scenario, x_m: float, load_N: float = 1e5) -> float:
+    """The track alone (no vehicle) under a point load on the rail at x, solved densely."""
+    system = build_system(scenario)
+    K = system.track_stiffness[10:, 10:]
+    phi = system.rail_basis_at(np.array([x_m]))[0]
+    F = np.zeros(K.shape[0])
+    F[: system.n_rail] = -load_N * phi
+    return float(-(phi @ np.linalg.solve(K, F)[: system.n_rail]))
+
+
+def test_a_point_load_over_a_stiffness_jump_matches_two_semi_infinite_winkler_beams():
+    """Subgrade 4× stiffer from x = 45 m (mid-bay) on, shear links off so that each support acts
+    alone: at converged k the rail deflection under a load at the jump is the closed form of two
+    semi-infinite beams joined there, w = P / [2EI(β₁³ + β₁²β₂ + β₁β₂² + β₂³)], with each side's
+    Winkler modulus the pad, ballast and subgrade in series per sleeper spacing (and, as a check
+    of the same formula, Pβ/(2k) on the uniform track)."""
+    import dataclasses
+
+    from vti.model.track import Zone
+
+    base = preset("converged", {"foundation.shear_stiffness_N_m": 0.0, "foundation.shear_damping_N_s_m": 0.0})
+    f, EI = base.foundation, base.rail.bending_stiffness_N_m2
+
+    def winkler_N_m2(subgrade_N_m):
+        return 1 / (1 / f.pad_stiffness_N_m + 1 / f.ballast_stiffness_N_m + 1 / subgrade_N_m) / f.sleeper_spacing_m
+
+    k1, k2 = winkler_N_m2(f.subgrade_stiffness_N_m), winkler_N_m2(4 * f.subgrade_stiffness_N_m)
+    b1, b2 = (k1 / (4 * EI)) ** 0.25, (k2 / (4 * EI)) ** 0.25
+    P = 1e5
+    jump = dataclasses.replace(base, zones=(Zone(45.0, 90.0, {"subgrade_factor": 4.0}),))
+    w_jump = _rail_deflection_under_a_point_load_m(jump, 45.0, P)
+    w_uniform = _rail_deflection_under_a_point_load_m(base, 45.0, P)
+    assert w_jump == pytest.approx(P / (2 * EI * (b1**3 + b1**2 * b2 + b1 * b2**2 + b2**3)), rel=0.02)
+    assert w_uniform == pytest.approx(P * b1 / (2 * k1), rel=0.02)
+    assert w_jump < w_uniform

@@ -23,17 +23,20 @@ from dataclasses import dataclass
 
 from .compiled import kernel
 
-LINEAR, HERTZ = 0, 1  # codes of `contact_force`
+LINEAR, HERTZ, UNILATERAL = 0, 1, 2  # codes of `contact_force`; UNILATERAL: a hanging sleeper's support
 
 
 @kernel(inline="always")
 def contact_force(code, g, flexibility):
-    """(μ, dμ/dg) of one contact for its measure g (`flexibility` = Zhai's G for HERTZ)."""
+    """(μ, dμ/dg) of one contact for its measure g (`flexibility` = Zhai's G for HERTZ). A hanging
+    sleeper's support (hanging.py) is UNILATERAL: g is the force it would push with, cut at 0."""
     if code == HERTZ:
         if g <= 0.0:
             return 0.0, 0.0
         root = math.sqrt(g / flexibility)
         return root * g / flexibility, 1.5 * root / flexibility
+    if code == UNILATERAL:
+        return (g, 1.0) if g > 0.0 else (0.0, 0.0)
     return g, 1.0
 
 

@@ -74,25 +74,29 @@ def chain_elements(props: SleeperProperties) -> dict[str, tuple[np.ndarray, np.n
     return elements
 
 
-def _chain_matrix(props: SleeperProperties, quantity: str) -> np.ndarray:
+def _chain_matrix(props: SleeperProperties, quantity: str, unilateral=()) -> np.ndarray:
     """All elements below the pads in one assembly pass, each with its own coefficient
-    (`quantity` "stiffness_N_m" or "damping_N_s_m")."""
+    (`quantity` "stiffness_N_m" or "damping_N_s_m"), but the ballast elements of the sleepers in
+    `unilateral` (hanging sleepers: their support is a unilateral force, hanging.py)."""
     elements = chain_elements(props)
     dofs = np.concatenate([dofs for dofs, _ in elements.values()])
     weights = np.concatenate([weights for _, weights in elements.values()])
-    coefficients = np.concatenate(
-        [np.broadcast_to(getattr(props, f"{name}_{quantity}"), (len(d),)) for name, (d, _) in elements.items()]
-    )
-    return assemble_elements(dofs, weights, coefficients, n_foundation_dofs(props))
+    parts = []
+    for name, (d, _) in elements.items():
+        c = np.array(np.broadcast_to(getattr(props, f"{name}_{quantity}"), (len(d),)), dtype=float)
+        if name == "ballast":
+            c[list(unilateral)] = 0.0
+        parts.append(c)
+    return assemble_elements(dofs, weights, np.concatenate(parts), n_foundation_dofs(props))
 
 
-def foundation_stiffness(props: SleeperProperties) -> np.ndarray:
+def foundation_stiffness(props: SleeperProperties, unilateral=()) -> np.ndarray:
     """Stiffness of the foundation DOFs below the pads (the pads couple to the rail: see system.py)."""
-    return _chain_matrix(props, "stiffness_N_m")
+    return _chain_matrix(props, "stiffness_N_m", unilateral)
 
 
-def foundation_damping(props: SleeperProperties) -> np.ndarray:
-    return _chain_matrix(props, "damping_N_s_m")
+def foundation_damping(props: SleeperProperties, unilateral=()) -> np.ndarray:
+    return _chain_matrix(props, "damping_N_s_m", unilateral)
 
 
 def foundation_gravity_load(props: SleeperProperties, gravity_m_s2: float) -> np.ndarray:

@@ -315,11 +315,28 @@ class Scenario:
     name: str = "custom"
     zones: tuple = ()  # track.Zone: factors on the foundation of the sleepers in [start, end)
     package: str | None = None  # the track-support package applied (None: the preset's own track)
+    hanging_sleepers: tuple = ()  # track.HangingSleeper: sleepers whose support acts once a gap has closed
 
     def __post_init__(self):
-        from .track import Zone
+        from .track import HangingSleeper, Zone
 
         object.__setattr__(self, "zones", tuple(self.zones))
+        object.__setattr__(self, "hanging_sleepers", tuple(self.hanging_sleepers))
+        for hanging in self.hanging_sleepers:
+            require(isinstance(hanging, HangingSleeper), "hanging_sleepers", hanging, "track.HangingSleeper objects")
+            require(
+                0.0 <= hanging.x_m <= self.rail.length_m,
+                "--hanging-sleeper X_M",
+                hanging.x_m,
+                f"a position on the rail [0, {self.rail.length_m:g}] m",
+            )
+        if self.hanging_sleepers:
+            require(
+                not self.foundation.has_under_sleeper_pads,
+                "--hanging-sleeper",
+                ", ".join(f"{h.x_m:g}:{h.gap_mm:g}" for h in self.hanging_sleepers),
+                "a track without under-sleeper pads (a hanging sleeper on pads is not modelled)",
+            )
         for zone in self.zones:
             require(isinstance(zone, Zone), "zones", zone, "track.Zone objects")
             require(
@@ -435,11 +452,18 @@ class Scenario:
             "roughness": Roughness,
             "run": Run,
         }
-        from .track import Zone
+        from .track import HangingSleeper, Zone
 
         kwargs = {g: groups[g](**data[g]) for g in groups if g in data}
         zones = tuple(Zone(**z) for z in data.get("zones", ()))
-        return cls(name=data.get("name", "custom"), zones=zones, package=data.get("package"), **kwargs)
+        hanging = tuple(HangingSleeper(**h) for h in data.get("hanging_sleepers", ()))
+        return cls(
+            name=data.get("name", "custom"),
+            zones=zones,
+            package=data.get("package"),
+            hanging_sleepers=hanging,
+            **kwargs,
+        )
 
 
 def flat_chord_length_m(depth_m: float, radius_m: float) -> float:

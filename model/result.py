@@ -34,6 +34,7 @@ _ARRAYS = (
     "irregularity_m",
     "static_contact_force_N",
 )
+_OPTIONAL_ARRAYS = ("hanging_support_force_N",)  # absent from files of older versions
 # Shape of each array: t time samples, z rail coordinates, n sleepers (checked before loading).
 _SHAPES = {
     "t_s": "t",
@@ -48,6 +49,7 @@ _SHAPES = {
     "x_sleepers_m": "n",
     "irregularity_m": "t,4",
     "static_contact_force_N": "4",
+    "hanging_support_force_N": "t,h",
 }
 
 
@@ -93,7 +95,8 @@ class Result:
     ``rail_under_wheels_m``, ``irregularity_m`` (n_t, 4), wheels 1..4; ``vehicle`` (n_t, 10) in
     `VEHICLE_DOFS` order [m, rad]; ``rail_coords`` (n_t, n_z); ``sleeper_m``, ``ballast_m``,
     ``subgrade_force_N`` (n_t, N; force each ballast block sends into the subgrade, downward
-    push positive); ``x_sleepers_m`` (N,); ``static_contact_force_N`` (4,) at the start position.
+    push positive); ``x_sleepers_m`` (N,); ``static_contact_force_N`` (4,) at the start position;
+    ``hanging_support_force_N`` (n_t, n_h): each hanging sleeper's support force (upward on it).
     Displacements are upward positive from the unloaded, weightless geometry (docs/model.md).
     """
 
@@ -114,6 +117,7 @@ class Result:
     steps: int = 0
     wall_time_s: float = 0.0
     info: dict = field(default_factory=dict)
+    hanging_support_force_N: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))  # (n_t, n_h)
 
     # ------------------------------------------------------------------ derived quantities
     def rail_deflection(self, x_m, time_index=None) -> np.ndarray:
@@ -204,12 +208,14 @@ class Result:
         Displacements are signed, upward positive: ``*_min_m`` is the most downward value.
         ``sleeper_displacement_max_m`` is the largest magnitude |y_s| (kept for older scripts;
         ``sleeper_displacement_min_m`` is the signed, most downward one). ``contact_loss_time_s``
-        is the total time in flight (any wheel with P < 0), null when no wheel loses contact.
+        is the total time in flight (any wheel with P < 0), null when no wheel loses contact. With
+        hanging sleepers, ``hanging_support_force_peak_N`` and ``hanging_gap_closed_fraction`` give
+        each one's largest support force and the share of the run its gap was closed.
         """
         loss = self.contact_loss_intervals()
         run, flat, roughness = self.scenario.run, self.scenario.flat, self.scenario.roughness
         sleepers = self.sleeper_m if self.sleeper_m.size else np.zeros(1)
-        return {
+        out = {
             "scenario": self.scenario.name,
             "model": run.model,
             "speed_kmh": run.speed_kmh,
@@ -238,6 +244,11 @@ class Result:
             "estimated_error": self.info.get("estimated_error") or a_priori_error(self),
             "wall_time_s": float(self.wall_time_s),
         }
+        if self.scenario.hanging_sleepers:
+            supports = self.hanging_support_force_N
+            out["hanging_support_force_peak_N"] = [float(v) for v in supports.max(axis=0)]
+            out["hanging_gap_closed_fraction"] = [float(v) for v in (supports > 0).mean(axis=0)]
+        return out
 
     # ------------------------------------------------------------------ persistence
     def save(self, path) -> Path:
@@ -250,7 +261,7 @@ class Result:
 
     def save_to(self, file) -> None:
         """Write the `.npz` into an open binary `file` (what `save` does, without choosing the path)."""
-        arrays = {name: getattr(self, name) for name in _ARRAYS}
+        arrays = {name: getattr(self, name) for name in _ARRAYS + _OPTIONAL_ARRAYS}
         info = json.dumps({"dt_s": self.dt_s, "steps": self.steps, "wall_time_s": self.wall_time_s, **self.info})
         np.savez_compressed(file, **arrays, params_json=np.array(self.scenario.to_json()), info_json=np.array(info))
 
@@ -268,7 +279,7 @@ class Result:
                     f"FILE = {str(path)!r} is invalid: its arrays ({n_z} rail coordinates, {n_sleepers} sleepers) "
                     "do not match its own parameters"
                 )
-            arrays = {name: data[name] for name in _ARRAYS}
+            arrays = {name: data[name] for name in _ARRAYS + _OPTIONAL_ARRAYS if name in data.files}
         dt, steps, wall = info.pop("dt_s", 0.0), info.pop("steps", 0), info.pop("wall_time_s", 0.0)
         return cls(scenario=scenario, dt_s=dt, steps=steps, wall_time_s=wall, info=info, **arrays)
 

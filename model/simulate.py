@@ -52,6 +52,8 @@ def initial_state(system: System, scenario: Scenario, r0, rd0, model: int, rdd0=
     # Model 2: Lᵀ M L q̈ = Lᵀ(F − C ẏ − K y − M(2L̇q̇ + L̈q + s̈)), with y, ẏ the full coordinates
     # above; Lᵀ M L is diagonal plus the wheels' rank-4 term, inverted by the Woodbury identity.
     M, C, K = system.full_matrices(x_w, contact_stiffness_N_m=0.0)
+    dK, dF = system.hanging.closed_terms(system.hanging_vectors, static.support_force_N > 0)
+    K = K + dK
     mass = np.diag(M)
     keep = contact.kept_dofs(system)
     W = contact.wheel_rows(system, x_w)
@@ -60,7 +62,7 @@ def initial_state(system: System, scenario: Scenario, r0, rd0, model: int, rdd0=
         + contact.wheel_rows(system, x_w, 2, speed) @ u[keep]
         + (0.0 if rdd0 is None else rdd0)
     )
-    residual = system.gravity_load - C @ v - K @ u
+    residual = system.gravity_load + dF - C @ v - K @ u
     residual[w] -= mass[w] * known_wheel_acc
     rhs = residual[keep] + W.T @ residual[w]
     d_inv = 1.0 / mass[keep]
@@ -111,8 +113,8 @@ def _march(stepper: Stepper, excitation: Excitation, state: LoopState, record: R
     done = 0
     while done < n_steps:
         stop = min(n_steps, done + chunk)
-        last, status = advance_steps(done, stop, stepper.rail, stepper.foundation, stepper.vehicle,
-                                     stepper.contact, excitation, state, record, BLOWUP_RAIL_M)  # fmt: skip
+        last, status = advance_steps(done, stop, stepper.rail, stepper.foundation, stepper.vehicle, stepper.contact,
+                                     stepper.supports, excitation, state, record, BLOWUP_RAIL_M)  # fmt: skip
         if progress is not None:
             progress(last, n_steps)
         if status != OK:
@@ -159,13 +161,15 @@ def integrate(
     stepper = build_stepper(system, dt, law)
     nz, n_sl = system.n_rail, system.n_sleepers
     rows = stepper.vehicle_rows
-    state = _loop_state(system, stepper, u, v, a, np.nan_to_num(static_force))
+    support0 = static.support_force_N if state0 is None else np.zeros(system.hanging.n)
+    state = _loop_state(system, stepper, u, v, a, np.concatenate([np.nan_to_num(static_force), support0]))
     record = Record(
         z=np.empty((n_steps + 1, nz)),
         f=np.empty((n_steps + 1, 3 * n_sl)),
         s=np.empty((n_steps + 1, rows.stop)),
         mu=np.empty((n_steps + 1, n_w)),
         under=np.empty((n_steps + 1, n_w)),
+        support=np.empty((n_steps + 1, system.hanging.n)),
     )
     record.z[0], record.s[0] = u[system.rail], u[rows]
     record.f[0, : 2 * n_sl] = u[system.foundation]
@@ -174,6 +178,7 @@ def integrate(
         fnd.subgrade_top(u[system.below_pads], props), fnd.subgrade_top(v[system.below_pads], props), props
     )
     record.mu[0] = static_force
+    record.support[0] = support0
     record.under[0] = system.rail_basis_at(x_w[0]) @ u[system.rail]
     excitation = Excitation(
         x_wheels0=x_w[0].copy(), speed=float(run.speed_m_s), dt=float(dt),
@@ -209,6 +214,7 @@ def integrate(
         x_sleepers_m=system.x_sleepers_m,
         irregularity_m=r,
         static_contact_force_N=np.asarray(static_force),
+        hanging_support_force_N=record.support,
         dt_s=dt,
         steps=n_steps,
         wall_time_s=time.perf_counter() - wall0,

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -27,6 +27,7 @@ class StaticSolution:
     coordinates: np.ndarray  # full global q (Model 1 layout, wheels included)
     contact_force_N: np.ndarray  # (4,), compression positive
     system: System
+    support_force_N: np.ndarray = field(default_factory=lambda: np.zeros(0))  # hanging sleepers' supports
 
     @property
     def vehicle(self) -> np.ndarray:
@@ -93,26 +94,54 @@ def static_solution(
     r = np.zeros(4) if irregularity_m is None else np.asarray(irregularity_m, dtype=float)
     model = scenario.run.model if model is None else model
     law = contact_law(model)
-    if law.code == HERTZ:
-        q, force = _hertz_equilibrium(system, scenario, x_w, r, law)
-    elif not law.rigid:
-        K = system.stiffness_matrix(x_w)
-        q = _solve(system, K, system.gravity_load + system.contact_irregularity_load(x_w, r))
-        a = system.contact_vectors(x_w)
-        force = scenario.vehicle.contact_stiffness_N_m * (a @ q + r)
-    else:
-        K = system.stiffness_matrix(x_w, contact_stiffness_N_m=0.0)
-        keep = contact.kept_dofs(system)
-        W = contact.wheel_rows(system, x_w)
-        K_red = contact.project(K, keep, W, W)
-        q_red = _solve(system, K_red, contact.reduced_load(system, x_w, system.gravity_load, r, 0 * r, 0 * r))
-        q = contact.expand(system, q_red, x_w, r)
-        # constraint force from each wheel's own equation: P = M_w g + (K q)_w − F_w without M ÿ
-        w = list(WHEELS)
-        force = (K @ q)[w] - system.gravity_load[w]
-    return StaticSolution(
-        scenario=scenario, x_car_m=x_car, x_wheels_m=x_w, coordinates=q, contact_force_N=force, system=system
+    q, force, closed = _with_hanging_supports(
+        system, lambda dK, dF: _equilibrium(system, scenario, x_w, r, law, dK, dF)
     )
+    d = system.hanging_vectors
+    return StaticSolution(
+        scenario=scenario,
+        x_car_m=x_car,
+        x_wheels_m=x_w,
+        coordinates=q,
+        contact_force_N=force,
+        system=system,
+        support_force_N=np.where(closed, system.hanging.force_N(d @ q), 0.0),
+    )
+
+
+def _with_hanging_supports(system: System, solve):
+    """Solve with each hanging sleeper's support closed or open (hanging.py), by an active set: start
+    with all closed, open those that would pull, close those whose gap the sleeper has crossed, until
+    the set holds. `solve(ΔK, ΔF)` solves with the closed supports' terms. Returns (q, force, closed)."""
+    hanging, d = system.hanging, system.hanging_vectors
+    closed = np.ones(hanging.n, dtype=bool)
+    for _ in range(2 * hanging.n + 2):
+        q, force = solve(*hanging.closed_terms(d, closed))
+        now = -(d @ q + hanging.gap_m) > 0  # the gap has closed: the support pushes
+        if np.array_equal(now, closed):
+            return q, force, closed
+        closed = now
+    raise DivergenceError("the static start with hanging sleepers found no consistent set of closed supports")
+
+
+def _equilibrium(system: System, scenario: Scenario, x_w, r, law, dK, dF):
+    """(q, contact forces) of the static equilibrium with the extra stiffness and load (ΔK, ΔF)."""
+    if law.code == HERTZ:
+        return _hertz_equilibrium(system, scenario, x_w, r, law, dK, dF)
+    if not law.rigid:
+        K = system.stiffness_matrix(x_w) + dK
+        q = _solve(system, K, system.gravity_load + system.contact_irregularity_load(x_w, r) + dF)
+        a = system.contact_vectors(x_w)
+        return q, scenario.vehicle.contact_stiffness_N_m * (a @ q + r)
+    K = system.stiffness_matrix(x_w, contact_stiffness_N_m=0.0) + dK
+    keep = contact.kept_dofs(system)
+    W = contact.wheel_rows(system, x_w)
+    K_red = contact.project(K, keep, W, W)
+    q_red = _solve(system, K_red, contact.reduced_load(system, x_w, system.gravity_load + dF, r, 0 * r, 0 * r))
+    q = contact.expand(system, q_red, x_w, r)
+    # constraint force from each wheel's own equation: P = M_w g + (K q)_w − F_w without M ÿ
+    w = list(WHEELS)
+    return q, (K @ q)[w] - system.gravity_load[w]
 
 
 def _solve(system: System, K: np.ndarray, F: np.ndarray) -> np.ndarray:
@@ -125,7 +154,7 @@ def _solve(system: System, K: np.ndarray, F: np.ndarray) -> np.ndarray:
     return back(solve_with_chain(K_red, F_red, system.n_sleepers))
 
 
-def _hertz_equilibrium(system: System, scenario: Scenario, x_w, r, law, tolerance: float = 1e-10):
+def _hertz_equilibrium(system: System, scenario: Scenario, x_w, r, law, dK=0.0, dF=0.0, tolerance: float = 1e-10):
     """K_track q + Σ a_i P_i(δ_i) = F by Newton's method: each iteration a contact spring of the tangent
     stiffness dP/dδ per wheel and the rest of the force, P(δ_n) − k δ_n, as a load (δ = aᵀq + r)."""
     g = law.flexibility(scenario.vehicle)
@@ -135,8 +164,8 @@ def _hertz_equilibrium(system: System, scenario: Scenario, x_w, r, law, toleranc
     for _ in range(50):
         stiffness = 1.5 * np.sqrt(np.maximum(delta, 1e-9 * g) / g) / g  # dP/dδ, kept > 0 while a wheel lifts
         offset = force - stiffness * delta
-        K = system.stiffness_matrix(x_w, stiffness)
-        load = system.gravity_load - a.T @ (stiffness * r) - a.T @ offset
+        K = system.stiffness_matrix(x_w, stiffness) + dK
+        load = system.gravity_load + dF - a.T @ (stiffness * r) - a.T @ offset
         q = _solve(system, K, load)
         delta = a @ q + r
         new = law.static_force_N(delta, scenario.vehicle)

@@ -23,7 +23,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .compiled import kernel
-from .contact_laws import LINEAR, contact_force
+from .contact_laws import LINEAR, UNILATERAL, contact_force
 from .foundation_step import (
     advance_foundation,
     advance_layers,
@@ -88,6 +88,23 @@ class ContactOps(NamedTuple):
     max_iterations: int
 
 
+class SupportOps(NamedTuple):
+    """The hanging sleepers' unilateral supports (hanging.py) as extra unknowns of the contact system:
+    P_h = max(0, −k_eff e_h − K_b g_h + C_b ê_h) with e_h = y_s − y_b at the sleeper. With d_h the unit
+    pair on its sleeper and block, W_h = S_ff⁻¹ d_h is the foundation's answer to P_h = 1, β_h =
+    Φ_sᵀ(k_p,eff W_h,s) what it puts on the rail, and −Hβ_h the rail's answer (a column like a wheel's)."""
+
+    element: np.ndarray  # (n_h,) layout element of each hanging sleeper
+    W_s: np.ndarray  # (n_h, 2h) S_ff⁻¹ d_h, sleepers and blocks, layout
+    W_b: np.ndarray
+    beta: np.ndarray  # (n_h, n_z) loop rail order
+    columns: np.ndarray  # (n_h, n_z) −H β_h, loop order
+    C: np.ndarray  # (n_h, n_h) d_hᵀ S_ff⁻¹ d_h'
+    k_eff: np.ndarray  # (n_h,) K_b + (2/dt) C_b
+    k_gap: np.ndarray  # (n_h,) K_b g
+    c: np.ndarray  # (n_h,) C_b
+
+
 class Excitation(NamedTuple):
     x_wheels0: np.ndarray  # (n_w,) wheel positions at t = 0
     speed: float
@@ -113,7 +130,7 @@ class LoopState(NamedTuple):
     u_s: np.ndarray
     vh_s: np.ndarray
     ah_s: np.ndarray
-    mu: np.ndarray  # (n_w,) the last contact forces (Newton's start)
+    mu: np.ndarray  # (n_w + n_h,) the last contact and support forces (Newton's start)
 
 
 class Record(NamedTuple):
@@ -122,16 +139,18 @@ class Record(NamedTuple):
     s: np.ndarray  # (n_t, n_s) vehicle rows
     mu: np.ndarray  # (n_t, n_w) contact forces
     under: np.ndarray  # (n_t, n_w) rail under the wheels
+    support: np.ndarray  # (n_t, n_h) the hanging sleepers' support forces
 
 
 @kernel(inline="always")
-def _solve_contacts(contact, small, rhs, mu, work, jac, step_out):
+def _solve_contacts(contact, n_w, small, rhs, mu, work, jac, step_out):
     """μ = law(g0 − J μ) with g0 = `rhs` and J = `small` (g is linear in μ): for a linear law
     (I + J) μ = g0; for a nonlinear one Newton's method from the previous μ. J is kept apart from
-    the identity because its entries (compliances × the law's scale) can be far below 1.
+    the identity because its entries (compliances × the law's scale) can be far below 1. The
+    unknowns after the n_w wheels' are hanging sleepers' supports (UNILATERAL).
     Returns the iterations (−1: failed)."""
     n = rhs.shape[0]
-    if contact.code == LINEAR:
+    if contact.code == LINEAR and n == n_w:
         for i in range(n):
             small[i, i] += 1.0
         solve_small(small, rhs, mu)
@@ -142,7 +161,7 @@ def _solve_contacts(contact, small, rhs, mu, work, jac, step_out):
             g = rhs[i]
             for j in range(n):
                 g -= small[i, j] * mu[j]
-            force, slope = contact_force(contact.code, g, contact.flexibility)
+            force, slope = contact_force(contact.code if i < n_w else UNILATERAL, g, contact.flexibility)
             work[i] = force - mu[i]  # −F(μ)
             for j in range(n):
                 jac[i, j] = slope * small[i, j]
@@ -159,7 +178,7 @@ def _solve_contacts(contact, small, rhs, mu, work, jac, step_out):
 
 
 @kernel
-def advance_steps(start, stop, rail, fnd, veh, contact, excitation, state, record, blowup_m):
+def advance_steps(start, stop, rail, fnd, veh, contact, sup, excitation, state, record, blowup_m):
     """March steps start..stop−1 → start+1..stop; returns (last step done, status)."""
     nz = state.u_z.shape[0]
     h = state.u_f.shape[1] // 2
@@ -183,14 +202,22 @@ def advance_steps(start, stop, rail, fnd, veh, contact, excitation, state, recor
         state.ah_f[1],
     )
     ys_vh = state.ys_vh
-    n_col = 1 + n_w
+    n_h = sup.element.shape[0]
+    n_mu = n_w + n_h  # unknowns of the contact system: wheels, then hanging sleepers' supports
+    n_step_col = 1 + n_w  # columns H is applied to each step; the supports' columns are constant
+    n_col = 1 + n_mu
     n_probes = 3 * n_w if contact.derivatives else n_w
     # ---- work arrays
     prb = np.zeros((3 * n_w, nz))  # row d·n_w + w: ψ_d(x_w), loop rail order
-    Xa, Ya = np.zeros((n_col, ne)), np.zeros((n_col, ne))  # [b'_z, φ(x_w)…] as rows, even block, and H times them
-    Xb, Yb = np.zeros((n_col, no)), np.zeros((n_col, no))
+    Xa, Ya = np.zeros((n_step_col, ne)), np.zeros((n_step_col, ne))  # [b'_z, φ(x_w)…] as rows, even block, H times them
+    Xb, Yb = np.zeros((n_step_col, no)), np.zeros((n_step_col, no))
     YT = np.zeros((n_col, nz))
-    PY = np.zeros((3 * n_w, n_col))  # Ψᵀ [H b'_z, HΦ_w] (rows of unused derivatives stay 0)
+    for s_ in range(n_h):
+        for i in range(nz):
+            YT[n_step_col + s_, i] = sup.columns[s_, i]
+    PY = np.zeros((3 * n_w, n_col))  # Ψᵀ [H b'_z, HΦ_w, −Hβ] (rows of unused derivatives stay 0)
+    BY = np.zeros((n_h, n_col))  # β_h · [H b'_z, HΦ_w, −Hβ]
+    e_w, e_v = np.zeros(n_h), np.zeros(n_h)
     prb_used, PY_used = prb[:n_probes], PY[:n_probes]
     x_now, probe_work = np.zeros(n_w), np.zeros((7, n_w))
     bz, new_z, ys_new = np.zeros(nz), np.zeros(nz), np.zeros(2 * h)
@@ -203,8 +230,8 @@ def advance_steps(start, stop, rail, fnd, veh, contact, excitation, state, recor
     if fnd.ground_layer >= 0:
         u_top, vh_top = state.u_p[fnd.ground_layer], state.vh_p[fnd.ground_layer]
     b_s, cvs, q_s, new_s = np.zeros(ns), np.zeros(ns), np.zeros(ns), np.zeros(ns)
-    small, rhs, m0 = np.zeros((n_w, n_w)), np.zeros(n_w), np.zeros(n_w)
-    work, jac, delta = np.zeros(n_w), np.zeros((n_w, n_w)), np.zeros(n_w)
+    small, rhs, m0 = np.zeros((n_mu, n_mu)), np.zeros(n_mu), np.zeros(n_w)
+    work, jac, delta = np.zeros(n_mu), np.zeros((n_mu, n_mu)), np.zeros(n_mu)
     for step in range(start + 1, stop + 1):
         t = step * dt
         # ---------------- condensed foundation and the rail's right-hand side b'_z
@@ -239,6 +266,10 @@ def advance_steps(start, stop, rail, fnd, veh, contact, excitation, state, recor
             r_s,
             pad_load,
         )
+        for s_ in range(n_h):  # the hanging supports' elongation from the foundation's own part, and its rate
+            k = sup.element[s_]
+            e_w[s_] = w_s[k] - w_b[k]
+            e_v[s_] = fvh_s[k] - fvh_b[k]
         for i in range(nz):
             bz[i] = 0.0
         for p in range(2):
@@ -262,12 +293,14 @@ def advance_steps(start, stop, rail, fnd, veh, contact, excitation, state, recor
         symmetric_times(rail.H_even, Xa, Ya)
         if no > 0:
             symmetric_times(rail.H_odd, Xb, Yb)
-        for c in range(n_col):
+        for c in range(n_step_col):
             for i in range(ne):
                 YT[c, i] = Ya[c, i]
             for i in range(no):
                 YT[c, ne + i] = Yb[c, i]
         row_dots(prb_used, YT, PY_used)
+        if n_h > 0:
+            row_dots(sup.beta, YT, BY)
         r, rd, rdd = excitation.r[step], excitation.rd[step], excitation.rdd[step]
         for w in range(n_w):
             m0[w] = k_r[w] * r[w]
@@ -296,22 +329,28 @@ def advance_steps(start, stop, rail, fnd, veh, contact, excitation, state, recor
             for p in range(n_E):
                 acc -= BD_inv_E[i, p] * PY[p, 0]
             rhs[i] = acc
-            for j in range(n_w):
-                acc = BD_inv_G[i, j]
+            for j in range(n_mu):
+                acc = BD_inv_G[i, j] if j < n_w else 0.0  # a support acts on the vehicle through the rail only
                 for d in range(3):
                     acc += A[i, d] * PY[d * n_w + i, 1 + j]
                 for p in range(n_E):
                     acc -= BD_inv_E[i, p] * PY[p, 1 + j]
                 small[i, j] = acc
-        if _solve_contacts(contact, small, rhs, state.mu, work, jac, delta) < 0:
+        for s_ in range(n_h):  # G = −k_eff e − K_b g + C_b ê, e = e_w + β·z + Σ C P (SupportOps)
+            i = n_w + s_
+            ke = sup.k_eff[s_]
+            rhs[i] = -ke * (e_w[s_] + BY[s_, 0]) - sup.k_gap[s_] + sup.c[s_] * e_v[s_]
+            for j in range(n_mu):
+                small[i, j] = -ke * BY[s_, 1 + j] + (ke * sup.C[s_, j - n_w] if j >= n_w else 0.0)
+        if _solve_contacts(contact, n_w, small, rhs, state.mu, work, jac, delta) < 0:
             return step - 1, NO_CONTACT_CONVERGENCE
         mu = state.mu
         for a_ in range(ns):
             acc = q_s[a_]
             for p in range(n_E):
                 acc -= D_inv_E[a_, p] * PY[p, 0]
-            for j in range(n_w):
-                g = D_inv_G[a_, j]
+            for j in range(n_mu):
+                g = D_inv_G[a_, j] if j < n_w else 0.0
                 for p in range(n_E):
                     g -= D_inv_E[a_, p] * PY[p, 1 + j]
                 acc -= g * mu[j]
@@ -319,10 +358,15 @@ def advance_steps(start, stop, rail, fnd, veh, contact, excitation, state, recor
         # ---------------- back-substitution, the foundation's answer, Newmark updates, records
         for i in range(nz):
             new_z[i] = YT[0, i]
-        for w in range(n_w):
-            m = mu[w]
+        for j in range(n_mu):
+            m = mu[j]
             for i in range(nz):
-                new_z[i] -= YT[1 + w, i] * m
+                new_z[i] -= YT[1 + j, i] * m
+        for s_ in range(n_h):  # the supports' push on their sleepers and blocks
+            p_s = mu[n_w + s_]
+            for k in range(2 * h):
+                w_s[k] += p_s * sup.W_s[s_, k]
+                w_b[k] += p_s * sup.W_b[s_, k]
         for p in range(2):
             columns_times(rail.maps[p], new_z[rail.map_rows[p, 0] : rail.map_rows[p, 1]], ys_new[p * h : (p + 1) * h])
         advance_foundation(
@@ -344,10 +388,12 @@ def advance_steps(start, stop, rail, fnd, veh, contact, excitation, state, recor
         for w in range(n_w):
             record.mu[step, w] = mu[w]
             under = PY[w, 0]
-            for j in range(n_w):
+            for j in range(n_mu):
                 under -= PY[w, 1 + j] * mu[j]
             record.under[step, w] = under
             ok = ok and abs(under) < blowup_m and abs(mu[w]) < 1e300
+        for s_ in range(n_h):
+            record.support[step, s_] = mu[n_w + s_]
         if not ok:
             return step, DIVERGED
     return stop, OK

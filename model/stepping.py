@@ -17,11 +17,11 @@ import numpy as np
 import scipy.linalg as sla
 
 from . import foundation as fnd
-from .chain import factor_parts, sleeper_compliance
+from .chain import chain_solve_rows, factor_parts, sleeper_compliance
 from .contact_laws import HERTZ, ContactLaw
 from .foundation_layout import FoundationLayout
 from .layer_chain import INV_S_PP, LOAD
-from .step_loop import ContactOps, FoundationOps, RailOps, VehicleOps
+from .step_loop import ContactOps, FoundationOps, RailOps, SupportOps, VehicleOps
 from .system import System
 from .vehicle import WHEELS
 
@@ -41,6 +41,7 @@ class Stepper:
     foundation: FoundationOps
     vehicle: VehicleOps
     contact: ContactOps
+    supports: SupportOps
 
     @property
     def vehicle_rows(self) -> slice:
@@ -103,8 +104,11 @@ def _scalar_if_uniform(values: np.ndarray, real: np.ndarray):
     return float(v[0]) if np.all(v == v[0]) else np.ascontiguousarray(values)
 
 
-def foundation_operators(system: System, dt_s: float, layout: FoundationLayout) -> tuple[FoundationOps, np.ndarray]:
-    """The foundation's half chains for steps of dt, and the condensed rail matrix S_cond."""
+def foundation_operators(
+    system: System, dt_s: float, layout: FoundationLayout
+) -> tuple[FoundationOps, np.ndarray, tuple]:
+    """The foundation's half chains for steps of dt, the condensed rail matrix S_cond, and the
+    factorized chain of S_ff in physical order (chain.factor_parts)."""
     am, ac = 4.0 / dt_s**2, 2.0 / dt_s
     props = system.sleeper_props
     kp_eff = props.pad_stiffness_N_m + ac * props.pad_damping_N_s_m
@@ -118,7 +122,8 @@ def foundation_operators(system: System, dt_s: float, layout: FoundationLayout) 
     S_ff = layers.condensed_chain(S_ff, layers.step_matrix(dt_s))  # the layers' nodes eliminated
     # ---- the rail condensed through the foundation: S_zz − kp Φᵀ (S_ff⁻¹)_ss kp Φ
     Phi = system.sleeper_basis
-    compliance = sleeper_compliance(factor_parts(*S_ff))
+    physical_chain = factor_parts(*S_ff)
+    compliance = sleeper_compliance(physical_chain)
     kPhi = kp_eff[:, None] * Phi
     S_cond = system.rail_stiffness + am * system.rail_mass + Phi.T @ kPhi - kPhi.T @ compliance @ kPhi
     # ---- the half chains
@@ -150,7 +155,7 @@ def foundation_operators(system: System, dt_s: float, layout: FoundationLayout) 
         layers=_layer_elements(layers.step_coefficients(dt_s, system.scenario.run.gravity_m_s2), layout),
         ground_layer=_ground_layer(system),
     )
-    return ops, S_cond
+    return ops, S_cond, physical_chain
 
 
 def _layer_elements(coefficients: np.ndarray, layout: FoundationLayout) -> np.ndarray:
@@ -172,7 +177,8 @@ def _ground_layer(system: System) -> int:
     return names.index("under_ballast_mat") if "under_ballast_mat" in names else -1
 
 
-def rail_operators(system: System, S_cond: np.ndarray, layout: FoundationLayout) -> RailOps:
+def rail_operators(system: System, S_cond: np.ndarray, layout: FoundationLayout) -> tuple[RailOps, np.ndarray]:
+    """The rail's operators, and H (natural order) for the hanging supports' columns."""
     rail = system.scenario.rail
     H = sla.cho_solve(sla.cho_factor(S_cond), np.eye(system.n_rail))
     (H_even, H_odd), order = split_by_symmetry(0.5 * (H + H.T), rail.n_harmonics)
@@ -188,7 +194,7 @@ def rail_operators(system: System, S_cond: np.ndarray, layout: FoundationLayout)
         map_rows=map_rows,
         length=float(rail.length_m),
         k=int(rail.n_harmonics),
-    )
+    ), H
 
 
 def vehicle_and_contact_operators(system: System, dt_s: float, law: ContactLaw) -> tuple[VehicleOps, ContactOps]:
@@ -252,11 +258,41 @@ def vehicle_and_contact_operators(system: System, dt_s: float, law: ContactLaw) 
     return vehicle, contact
 
 
+def support_operators(
+    system: System, dt_s: float, layout: FoundationLayout, chain: tuple, H: np.ndarray, order: np.ndarray
+) -> SupportOps:
+    """The hanging sleepers' supports (step_loop.SupportOps) from the factorized chain S_ff (physical
+    order) and the condensed rail's H."""
+    hanging, n, n_z = system.hanging, system.n_sleepers, system.n_rail
+    d = np.zeros((hanging.n, 2 * n))
+    d[np.arange(hanging.n), hanging.index] = 1.0
+    d[np.arange(hanging.n), n + hanging.index] = -1.0
+    W = chain_solve_rows(chain, d) if hanging.n else np.zeros((0, 2 * n))
+    props = system.sleeper_props
+    kp_eff = props.pad_stiffness_N_m + (2.0 / dt_s) * props.pad_damping_N_s_m
+    beta = (W[:, :n] * kp_eff) @ system.sleeper_basis  # (n_h, n_z) natural order
+    element = np.array([int(np.flatnonzero(layout.element_index == j)[0]) for j in hanging.index], dtype=np.int64)
+    in_layout = [layout.to_layout(W[:, p * n : (p + 1) * n]).reshape(hanging.n, 2 * layout.h) for p in range(2)]
+    return SupportOps(
+        element=element,
+        W_s=np.ascontiguousarray(in_layout[0]),
+        W_b=np.ascontiguousarray(in_layout[1]),
+        beta=np.ascontiguousarray(beta[:, order]),
+        columns=np.ascontiguousarray(-(beta @ H)[:, order]).reshape(hanging.n, n_z),
+        C=np.ascontiguousarray(d @ W.T),
+        k_eff=hanging.stiffness_N_m + (2.0 / dt_s) * hanging.damping_N_s_m,
+        k_gap=hanging.stiffness_N_m * hanging.gap_m,
+        c=hanging.damping_N_s_m.copy(),
+    )
+
+
 def build_stepper(system: System, dt_s: float, law: ContactLaw) -> Stepper:
     """Precompute the operators of steps of `dt_s` with the contact law `law`."""
-    layout = FoundationLayout.for_track(system.sleeper_props.is_mirror_symmetric(), system.n_sleepers)
-    foundation, S_cond = foundation_operators(system, dt_s, layout)
-    rail = rail_operators(system, S_cond, layout)
+    mirror = system.sleeper_props.is_mirror_symmetric() and system.hanging.n == 0
+    layout = FoundationLayout.for_track(mirror, system.n_sleepers)
+    foundation, S_cond, chain = foundation_operators(system, dt_s, layout)
+    rail, H = rail_operators(system, S_cond, layout)
+    supports = support_operators(system, dt_s, layout, chain, H, rail.order)
     vehicle, contact = vehicle_and_contact_operators(system, dt_s, law)
     return Stepper(
         law=law,
@@ -267,4 +303,5 @@ def build_stepper(system: System, dt_s: float, law: ContactLaw) -> Stepper:
         foundation=foundation,
         vehicle=vehicle,
         contact=contact,
+        supports=supports,
     )

@@ -21,6 +21,7 @@ from . import foundation as fnd
 from . import vehicle as veh
 from .chain import chain_parts
 from .errors import ParameterError
+from .hanging import HangingSupports, hanging_supports
 from .layer_chain import LayerCouplings, layer_couplings
 from .parameters import Scenario
 from .rail_basis import rail_basis
@@ -48,6 +49,7 @@ class System:
     foundation_stiffness: np.ndarray  # (n_f, n_f) below the pads
     foundation_damping: np.ndarray
     gravity_load: np.ndarray  # (n,) global
+    hanging: HangingSupports  # unilateral supports of hanging sleepers (left out of the matrices)
 
     @property
     def n_dofs(self) -> int:
@@ -83,6 +85,11 @@ class System:
     @property
     def layer_nodes(self) -> slice:
         return slice(10 + self.n_rail + 2 * self.n_sleepers, self.n_dofs)
+
+    @cached_property
+    def hanging_vectors(self) -> np.ndarray:
+        """(n_h, n_dofs) rows d with d·q = y_s − y_b at each hanging sleeper (hanging.py)."""
+        return self.hanging.vectors(self.n_dofs, self.sleepers.start, self.ballast.start)
 
     def rail_basis_at(self, x_m, derivative: int = 0) -> np.ndarray:
         rail = self.scenario.rail
@@ -211,6 +218,7 @@ def build_system(scenario: Scenario) -> System:
     g = scenario.run.gravity_m_s2
     x_s = fnd.sleeper_positions(rail, f)
     props = sleeper_properties(f, x_s, rail.length_m, scenario.zones)
+    hanging = hanging_supports(scenario.hanging_sleepers, props)
     gravity = np.concatenate(
         [veh.vehicle_gravity_load(v, g), rail_weight_load(rail, g), fnd.foundation_gravity_load(props, g)]
     )
@@ -227,7 +235,8 @@ def build_system(scenario: Scenario) -> System:
         rail_stiffness=rail_stiffness_matrix(rail),
         sleeper_props=props,
         foundation_mass=fnd.foundation_masses(props),
-        foundation_stiffness=fnd.foundation_stiffness(props),
-        foundation_damping=fnd.foundation_damping(props),
+        foundation_stiffness=fnd.foundation_stiffness(props, hanging.index),
+        foundation_damping=fnd.foundation_damping(props, hanging.index),
         gravity_load=gravity,
+        hanging=hanging,
     )

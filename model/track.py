@@ -115,6 +115,52 @@ class Zone:
         return {"start_m": self.start_m, "end_m": self.end_m, "factors": dict(self.factors), "ramp_m": self.ramp_m}
 
 
+MAX_HANGING_GAP_MM = 20.0
+
+
+@dataclass(frozen=True)
+class HangingSleeper:
+    """The sleeper nearest `x_m` hangs `gap_mm` above its ballast: its support (the ballast spring and
+    damper) acts only once the gap has closed, and never pulls (docs/model.md, Hanging sleepers)."""
+
+    x_m: float
+    gap_mm: float
+
+    def __post_init__(self):
+        require(math.isfinite(self.x_m), "--hanging-sleeper X_M", self.x_m, "a finite position [m]")
+        require(
+            math.isfinite(self.gap_mm) and 0.0 <= self.gap_mm <= MAX_HANGING_GAP_MM,
+            "--hanging-sleeper GAP_MM",
+            self.gap_mm,
+            f"a gap in [0, {MAX_HANGING_GAP_MM:g}] mm",
+        )
+
+    @property
+    def gap_m(self) -> float:
+        return self.gap_mm * 1e-3
+
+    def sleeper_index(self, x_sleepers_m: np.ndarray) -> int:
+        return int(np.argmin(np.abs(np.asarray(x_sleepers_m) - self.x_m)))
+
+    @classmethod
+    def parse(cls, text: str) -> HangingSleeper:
+        """`X_M:GAP_MM` (the `--hanging-sleeper` option)."""
+        x, sep, gap = text.partition(":")
+        try:
+            if not sep:
+                raise ValueError
+            x_m, gap_mm = float(x), float(gap)
+        except ValueError:
+            raise ParameterError(
+                f"--hanging-sleeper = {text!r} is invalid: expected X_M:GAP_MM, e.g. 45:1.5 (the sleeper nearest "
+                "45 m hangs 1.5 mm above the ballast)"
+            ) from None
+        return cls(x_m=x_m, gap_mm=gap_mm)
+
+    def to_dict(self) -> dict:
+        return {"x_m": self.x_m, "gap_mm": self.gap_mm}
+
+
 @dataclass(frozen=True)
 class SleeperProperties:
     """Foundation coefficients per sleeper (N,) and per shear link (N + 1,: block i−1 to i)."""

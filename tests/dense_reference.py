@@ -14,8 +14,9 @@ from vti.model.system import build_system
 from vti.model.vehicle import WHEELS, wheel_positions
 
 
-def dense_newmark(scenario, dt_s: float, n_steps: int):
-    """March `n_steps` with dense matrices; returns (t, contact forces (n+1, 4), full coordinates (n+1, n))."""
+def dense_newmark(scenario, dt_s: float, n_steps: int, with_supports: bool = False):
+    """March `n_steps` with dense matrices; returns (t, contact forces (n+1, 4), full coordinates (n+1, n)),
+    and the hanging sleepers' support forces (n+1, n_h) `with_supports`."""
     system = build_system(scenario)
     run, model = scenario.run, scenario.run.model
     t = np.arange(n_steps + 1) * dt_s
@@ -34,25 +35,47 @@ def dense_newmark(scenario, dt_s: float, n_steps: int):
         u, v, a = u[keep], v[keep], a[keep]
     w = list(WHEELS)
     law = contact_law(model)
+    hanging = system.hanging
+    d_full = system.hanging_vectors
+    d = d_full[:, keep] if law.rigid else d_full
+    closed = static.support_force_N > 0
+    supports = np.zeros((n_steps + 1, hanging.n))
+    supports[0] = static.support_force_N
     for n in range(1, n_steps + 1):
-        if law.code == HERTZ:
-            u_new, forces[n] = _hertz_step(system, scenario, law, x_w[n], r[n], u, v, a, dt_s)
-            v_new = ac * (u_new - u) - v
-            a = am * (u_new - u) - 4 / dt_s * v - a
-            u, v = u_new, v_new
-            coords[n] = u
-            continue
-        if model == 1:
-            M, C, K = system.full_matrices(x_w[n])
-            F = system.gravity_load + system.contact_irregularity_load(x_w[n], r[n])
-        else:
+        if law.rigid:
             M, C, K = contact.reduced_matrices(system, x_w[n], run.speed_m_s)
             F = contact.reduced_load(system, x_w[n], system.gravity_load, r[n], rd[n], rdd[n])
-        rhs = F + M @ (am * u + 4 / dt_s * v + a) + C @ (ac * u + v)
-        u_new = np.linalg.solve(K + am * M + ac * C, rhs)
+        elif law.code != HERTZ:
+            M, C, K = system.full_matrices(x_w[n])
+            F = system.gravity_load + system.contact_irregularity_load(x_w[n], r[n])
+        v_hat = ac * u + v
+        # the hanging supports by an active set: closed ones are springs and dampers with the gap as a load
+        for _ in range(4 * hanging.n + 4):
+            k = np.where(closed, hanging.stiffness_N_m + ac * hanging.damping_N_s_m, 0.0)
+            extra_S = (d.T * k) @ d
+            extra_rhs = d.T @ np.where(
+                closed, -hanging.stiffness_N_m * hanging.gap_m + hanging.damping_N_s_m * (d @ v_hat), 0.0
+            )
+            if law.code == HERTZ:
+                u_new, forces[n] = _hertz_step(system, scenario, law, x_w[n], r[n], u, v, a, dt_s, extra_S, extra_rhs)
+            else:
+                rhs = F + M @ (am * u + 4 / dt_s * v + a) + C @ v_hat + extra_rhs
+                u_new = np.linalg.solve(K + am * M + ac * C + extra_S, rhs)
+            push = -(hanging.stiffness_N_m + ac * hanging.damping_N_s_m) * (d @ u_new) + (
+                -hanging.stiffness_N_m * hanging.gap_m + hanging.damping_N_s_m * (d @ v_hat)
+            )
+            if np.array_equal(push > 0, closed):
+                break
+            closed = push > 0
+        else:
+            raise RuntimeError("the dense reference found no consistent set of closed supports")
+        supports[n] = np.where(closed, push, 0.0)
         v_new = ac * (u_new - u) - v
         a = am * (u_new - u) - 4 / dt_s * v - a
         u, v = u_new, v_new
+        if law.code == HERTZ:
+            coords[n] = u
+            continue
         if model == 1:
             full = u
             forces[n] = scenario.vehicle.contact_stiffness_N_m * (system.contact_vectors(x_w[n]) @ u + r[n])
@@ -68,15 +91,15 @@ def dense_newmark(scenario, dt_s: float, n_steps: int):
             vel[w] = W @ v + Wd @ u + rd[n]
             forces[n] = np.diag(Mf)[w] * acc_w + (Cf @ vel)[w] + (Kf @ full)[w] - system.gravity_load[w]
         coords[n] = full
-    return t, forces, coords
+    return (t, forces, coords, supports) if with_supports else (t, forces, coords)
 
 
-def _hertz_step(system, scenario, law, x_w, r, u, v, a, dt_s):
+def _hertz_step(system, scenario, law, x_w, r, u, v, a, dt_s, extra_S=0.0, extra_rhs=0.0):
     """One step with the Hertz contacts by Newton's method on the whole dense system."""
     am, ac = 4 / dt_s**2, 2 / dt_s
     M, C, K = system.full_matrices(x_w, contact_stiffness_N_m=0.0)
-    S = K + am * M + ac * C
-    rhs = system.gravity_load + M @ (am * u + 4 / dt_s * v + a) + C @ (ac * u + v)
+    S = K + am * M + ac * C + extra_S
+    rhs = system.gravity_load + M @ (am * u + 4 / dt_s * v + a) + C @ (ac * u + v) + extra_rhs
     A = system.contact_vectors(x_w)
     g = law.flexibility(scenario.vehicle)
     x = u.copy()

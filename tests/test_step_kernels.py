@@ -176,7 +176,7 @@ def test_newton_contact_solve_satisfies_the_hertz_law_and_unilateral_contact():
     J = np.array([[2e-9, 3e-10], [3e-10, 2e-9]])
     g0 = np.array([1.5e-4, -2e-5])
     mu = np.array([1e5, 1e5])
-    iterations = _solve_contacts(contact, J.copy(), g0.copy(), mu, np.zeros(2), np.zeros((2, 2)), np.zeros(2))
+    iterations = _solve_contacts(contact, 2, J.copy(), g0.copy(), mu, np.zeros(2), np.zeros((2, 2)), np.zeros(2))
     assert 0 < iterations < 30
     g = g0 - J @ mu
     assert mu[1] == 0.0 and g[1] < 0
@@ -200,3 +200,48 @@ def test_uncompiled_loop_equals_the_compiled_one_on_a_tiny_system():
     a, b = (np.array(json.loads(p.stdout.strip().splitlines()[-1])) for p in (plain, compiled))
     assert a.shape == b.shape and a.shape[0] > 10
     assert np.allclose(a, b, rtol=1e-9, atol=1e-6)
+
+
+@pytest.mark.parametrize("g0_support", [3e4, -3e4])
+def test_contact_solve_with_a_unilateral_support_matches_the_active_set_found_by_enumeration(g0_support):
+    """A linear wheel (Model 1) and a hanging sleeper's support: μ_w = g_w, P = max(0, g_s) with
+    g = g0 − J μ. Each of the two candidate sets (support closed or open) is a linear solve; exactly
+    one is consistent, and the Newton iteration must land on it."""
+    from collections import namedtuple
+
+    Contact = namedtuple("Contact", "code flexibility max_iterations tolerance_N")
+    contact = Contact(LINEAR, 1.0, 60, 1e-6)
+    J = np.array([[0.05, -0.2], [-0.3, 0.4]])
+    g0 = np.array([1e5, g0_support])
+    mu = np.array([1e5, 0.0])
+    assert _solve_contacts(contact, 1, J.copy(), g0.copy(), mu, np.zeros(2), np.zeros((2, 2)), np.zeros(2)) > 0
+    closed = np.linalg.solve(np.eye(2) + J, g0)
+    open_ = np.array([g0[0] / (1 + J[0, 0]), 0.0])
+    expected = closed if closed[1] > 0 else open_
+    if closed[1] <= 0:
+        assert g0[1] - J[1, 0] * open_[0] <= 0  # the open set is consistent: the support would not push
+    assert mu == pytest.approx(expected, rel=1e-12, abs=1e-9)
+
+
+def test_layer_kernels_equal_the_node_elimination_in_plain_numpy():
+    """foundation_step.layer_loads and advance_layers against layer_chain's formulas written out."""
+    from vti.model.foundation_step import advance_layers, layer_loads
+
+    rng = np.random.default_rng(3)
+    L, n, c4 = 2, 7, 4.0 / 1e-4
+    layers = rng.uniform(0.1, 1.0, (L, 8, n))
+    u_p, vh_p, ah_p = (rng.normal(size=(L, n)) for _ in range(3))
+    vh_s, vh_b, f_s, f_b, u_s, u_b = (rng.normal(size=n) for _ in range(6))
+    r_p, load_s, load_b = np.zeros((L, n)), np.zeros(n), np.zeros(n)
+    layer_loads(layers, u_p, vh_p, ah_p, vh_s, vh_b, f_s, f_b, r_p, load_s, load_b)
+    m, cpp, cps, cpb, gs, gb, inv, weight = (layers[:, row] for row in range(8))
+    r = weight + m * ah_p + cpp * vh_p + cps * vh_s + cpb * vh_b
+    assert r_p == pytest.approx(r, rel=1e-13)
+    assert load_s == pytest.approx(f_s + (cps * vh_p - gs * r).sum(axis=0), rel=1e-12)
+    assert load_b == pytest.approx(f_b + (cpb * vh_p - gb * r).sum(axis=0), rel=1e-12)
+    vh_old, ah_old = vh_p.copy(), ah_p.copy()
+    advance_layers(layers, r_p, u_s, u_b, u_p, vh_p, ah_p, c4)
+    p = r * inv - gs * u_s - gb * u_b
+    assert u_p == pytest.approx(p, rel=1e-12)
+    assert vh_p == pytest.approx(c4 * p - vh_old, rel=1e-12)
+    assert ah_p == pytest.approx(c4 * (c4 * p - vh_old) - ah_old, rel=1e-12)

@@ -17,7 +17,7 @@ from vti.model.errors import ParameterError, range_text
 from vti.model.packages import apply_package, package_names
 from vti.model.parameters import MODEL_CHOICES, Scenario
 from vti.model.presets import load_preset, preset_names
-from vti.model.track import ZONE_FACTORS, Zone
+from vti.model.track import MAX_HANGING_GAP_MM, ZONE_FACTORS, HangingSleeper, Zone
 
 
 @dataclass(frozen=True)
@@ -92,6 +92,14 @@ def add_scenario_options(parser: argparse.ArgumentParser, dynamic: bool = True) 
         metavar="START_M:END_M:NAME=VALUE[,…]",
         help="factors on the foundation of the sleepers in [START, END) m, e.g. 40:46:subgrade_factor=0.3 (a soft "
         f"spot); ramp_m=R ramps them in over R m; names: {', '.join(sorted(ZONE_FACTORS))} (repeatable)",
+    )
+    g.add_argument(
+        "--hanging-sleeper",
+        action="append",
+        default=[],
+        metavar="X_M:GAP_MM",
+        help="the sleeper nearest X m hangs GAP mm above its ballast: its support acts once the gap has closed, "
+        f"and never pulls; GAP in [0, {MAX_HANGING_GAP_MM:g}] mm, 0 is the supported track (repeatable)",
     )
     g.add_argument("--foundation-factor", metavar="F", help="factor on ballast and subgrade stiffness [-] (default 1)")
     for part in FACTORS[1:]:
@@ -218,6 +226,7 @@ def scenario_from_args(args: argparse.Namespace) -> tuple[Scenario, Typed]:
             factors[part] = _factor(f"--{part}-factor", raw)
             typed.by_name[f"{part}"] = (f"--{part}-factor", raw, 1.0, "")
     zones = tuple(Zone.parse(text) for text in getattr(args, "zone", None) or ())
+    hanging = tuple(HangingSleeper.parse(text) for text in getattr(args, "hanging_sleeper", None) or ())
     package = getattr(args, "package", None)
     if package is not None:
         typed.flags["--package"] = package
@@ -227,6 +236,8 @@ def scenario_from_args(args: argparse.Namespace) -> tuple[Scenario, Typed]:
             scenario = dataclasses.replace(scenario, foundation=scenario.foundation.scaled(**factors))
         if zones:
             scenario = dataclasses.replace(scenario, zones=scenario.zones + zones)
+        if hanging:
+            scenario = dataclasses.replace(scenario, hanging_sleepers=scenario.hanging_sleepers + hanging)
     except ParameterError as error:
         raise typed.restate(error) from None
     return scenario, typed

@@ -44,6 +44,8 @@ def scenario_line(
         factors = ", ".join(f"{k.removesuffix('_factor')} ×{v:g}" for k, v in zone.factors.items())
         ramp = f", ramps {zone.ramp_m:g} m" if zone.ramp_m else ""
         parts.append(f"zone {zone.start_m:g}–{zone.end_m:g} m: {factors}{ramp}")
+    for hanging in scenario.hanging_sleepers:
+        parts.append(f"sleeper nearest {hanging.x_m:g} m hanging {hanging.gap_mm:g} mm above its ballast")
     if flat.depth_m > 0:
         path = "rolling centre path" if flat.rolling_for(run.model) else "radial loss"
         parts.append(
@@ -80,6 +82,15 @@ def run_text(summary: dict, scenario: Scenario) -> str:
             ["most downward sleeper displacement [mm]", number(summary["sleeper_displacement_min_m"], 1e3)],
             ["most upward sleeper displacement [mm]", number(summary["sleeper_displacement_upward_max_m"], 1e3)],
             ["peak subgrade force [kN]", number(summary["subgrade_force_peak_N"], 1e-3, 2)],
+            *[
+                [
+                    f"hanging sleeper {i + 1}: peak support force [kN], gap closed [%]",
+                    f"{number(peak, 1e-3, 2)}, {100 * closed:.0f}",
+                ]
+                for i, (peak, closed) in enumerate(
+                    zip(summary.get("hanging_support_force_peak_N", ()), summary.get("hanging_gap_closed_fraction", ()))
+                )
+            ],
             ["total time in flight (no contact) [ms]", number(loss, 1e3)],
             ["wall time [s]", number(summary["wall_time_s"])],
         ],

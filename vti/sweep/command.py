@@ -41,6 +41,13 @@ def add_sweep_parser(sub) -> None:
     g.add_argument("--design", default="grid", choices=("grid", "lhs", "sobol"), help="default grid")
     g.add_argument("--samples", type=int, metavar="N", help="lhs: N scenarios; sobol: base sample N (N (d+2) runs)")
     g.add_argument("--out", required=True, metavar="FILE.parquet|FILE.csv", help="the table, one row per scenario")
+    g.add_argument(
+        "--ground",
+        action="store_true",
+        help="also the 1/3-octave force-density levels of `vti ground` (3.15-315 Hz, dB re 1 N/sqrt(m), under the "
+        "mid-track sleeper) per scenario: columns force_density_level_dB_<band>Hz and "
+        "force_density_level_overall_dB; a scenario whose dt cannot resolve 315 Hz is a row with that error",
+    )
     g.add_argument("--report", metavar="FILE.html", help="write a self-contained plotly report")
     g.add_argument(
         "--workers",

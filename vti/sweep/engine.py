@@ -8,9 +8,11 @@ A scenario that fails (bad input, divergence) is a row with its error, never the
 from __future__ import annotations
 
 import json
+import math
 import time
 from concurrent.futures import FIRST_COMPLETED, Executor, Future, wait
 
+from vti.model import bands, ground
 from vti.model.presets import preset
 from vti.model.simulate import simulate
 
@@ -41,13 +43,35 @@ def summary_columns(summary: dict) -> dict:
     return columns
 
 
+GROUND_PREFIX = "force_density_level_"  # the columns `--ground` adds, all of them starting so
+
+
+def ground_column_names(band_index=bands.DEFAULT_BAND_INDICES) -> list[str]:
+    """`force_density_level_dB_<nominal centre>Hz` per band (3.15 ... 315 Hz), then the overall level."""
+    names = [f"{GROUND_PREFIX}dB_{centre:g}Hz" for centre in bands.nominal_centres_Hz(band_index)]
+    return [*names, f"{GROUND_PREFIX}overall_dB"]
+
+
+def ground_columns(result) -> dict:
+    """`vti ground`'s force-density levels [dB re 1 N/√m] under the mid-track sleeper, one column per band;
+    a level of silence (−inf) or a band without data (NaN) is empty, as `vti ground --json` gives null."""
+    levels = ground.force_density_levels(result)
+    values = [*levels.level_dB, levels.overall_dB]
+    names = ground_column_names(levels.band_index)
+    return {name: float(v) if math.isfinite(v) else None for name, v in zip(names, values)}
+
+
 def run_task(task: Task) -> dict:
     row = base_row(task)
     if task.scenario is None:
         return {**row, "error": task.error}
     wall0 = time.perf_counter()
     try:
-        row.update(summary_columns(simulate(task.scenario).summary()))
+        result = simulate(task.scenario)
+        columns = summary_columns(result.summary())
+        if task.ground:
+            columns.update(ground_columns(result))
+        row.update(columns)  # all or nothing: a row with an error has no results
         error = ""
     except Exception as exc:  # a failing scenario is a row with its message
         error = f"{type(exc).__name__}: {exc}".replace("\n", " ")

@@ -61,10 +61,24 @@ def plan_sweep(args) -> SweepPlan:
     sweep_seed = 0 if args.seed is None else args.seed
     cli.scenario_only(args)  # the fixed part alone: its errors are the user's, not one scenario's
     points = design_points(factors, args.design, args.samples, sweep_seed)
-    tasks, point_hashes = build_tasks(points, factors, args, cli.scenario_only, sweep_seed)
+    tasks, point_hashes = build_tasks(points, factors, args, cli.scenario_only, sweep_seed, ground=args.ground)
     if all(task.scenario is None for task in tasks):
         raise ParameterError(f"--vary gives no valid scenario: {tasks[0].error}")
     return SweepPlan(factors, tasks, point_hashes, sweep_seed)
+
+
+def _check_same_ground(columns: list[str], args) -> None:
+    """A resumed table keeps its columns: `--ground` must be given if and only if the table has the levels
+    (else the scenarios already done would lack them, or the new ones would)."""
+    if "steps" not in columns:  # only failed rows so far: nothing to compare with
+        return
+    has_levels = any(c.startswith(engine.GROUND_PREFIX) for c in columns)
+    if has_levels != args.ground:
+        raise ParameterError(
+            f"--ground = {'given' if args.ground else 'absent'} is invalid: expected "
+            f"{'--ground, as' if has_levels else 'no --ground, as'} when {args.out} was written "
+            f"(it {'has' if has_levels else 'has no'} {engine.GROUND_PREFIX}* columns)"
+        )
 
 
 def run_sweep(args, workers: int) -> SweepOutcome:
@@ -74,6 +88,8 @@ def run_sweep(args, workers: int) -> SweepOutcome:
     store = open_store(args.out, args.resume)
     factors, tasks, point_hashes, sweep_seed = plan.factors, plan.tasks, plan.point_hashes, plan.sweep_seed
     done = store.done_hashes() if args.resume else set()
+    if done:
+        _check_same_ground(store.column_names(), args)
     todo = [task for task in tasks if task.scenario_hash not in done]
     outcome = SweepOutcome(scenarios=len(tasks), skipped=len(tasks) - len(todo))
     seconds = sum(task.cost_s for task in todo)

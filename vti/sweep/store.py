@@ -80,6 +80,10 @@ class CsvStore:
         require(HASH in self.columns, "--out", str(self.path), f"a table written by vti sweep (no {HASH} column)")
         return {row[HASH] for row in rows}
 
+    def column_names(self) -> list[str]:
+        """The columns of the table so far (after `done_hashes`)."""
+        return list(self.columns or [])
+
     def _text(self, rows: list[dict], header: bool) -> str:
         out = io.StringIO()
         writer = csv.DictWriter(out, fieldnames=self.columns, lineterminator="\n")
@@ -140,6 +144,10 @@ class ParquetStore:
             require(HASH in table.column_names, "--out", str(self.path), f"a table written by vti sweep (no {HASH})")
             hashes.update(table.column(HASH).to_pylist())
         return hashes
+
+    def column_names(self) -> list[str]:
+        """Every column of the table and its parts so far."""
+        return list(dict.fromkeys(c for table in self._tables() for c in table.column_names))
 
     def append(self, rows: list[dict]) -> None:
         if not rows:

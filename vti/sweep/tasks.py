@@ -15,9 +15,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from vti.model import bands
 from vti.model.cost import estimate_cost
 from vti.model.errors import ParameterError
 from vti.model.parameters import Scenario
+from vti.model.timestep import checked_time_step
 
 from .spec import Factor
 
@@ -37,6 +39,7 @@ class Task:
     roughness_seed: int | None
     cost_s: float
     error: str = ""
+    ground: bool = False  # also the force-density levels of `vti ground` (`engine.ground_columns`)
 
 
 def scenario_hash(scenario: Scenario) -> str:
@@ -94,9 +97,11 @@ def base_row(task: Task) -> dict:
 
 
 def build_tasks(
-    points: list[dict], factors: list[Factor], base_args, scenario_from_args, sweep_seed: int
+    points: list[dict], factors: list[Factor], base_args, scenario_from_args, sweep_seed: int, ground: bool = False
 ) -> tuple[list[Task], list[str]]:
-    """The distinct tasks of the design (first occurrence kept) and every point's hash, in design order."""
+    """The distinct tasks of the design (first occurrence kept) and every point's hash, in design order.
+    With `ground`, a scenario whose time step cannot resolve the top 1/3-octave band is an invalid input,
+    as `vti ground` refuses it before running."""
     seeds_given = any(f.name.name in SEED_NAMES for f in factors)
     fixed_json = scenario_from_args(base_args).to_json()
     build = _scenario_builder(base_args, factors, scenario_from_args)
@@ -108,7 +113,10 @@ def build_tasks(
             hash_hex = scenario_hash(scenario)
             seed = scenario.roughness.seed if seeds_given else derived_seed(sweep_seed, hash_hex)
             scenario = scenario.with_overrides({"roughness.seed": seed})
-            task = Task(index, hash_hex, point, scenario, seed, estimate_cost(scenario).seconds + SCENARIO_OVERHEAD_S)
+            if ground:
+                bands.check_sampling(checked_time_step(scenario))
+            cost_s = estimate_cost(scenario).seconds + SCENARIO_OVERHEAD_S
+            task = Task(index, hash_hex, point, scenario, seed, cost_s, ground=ground)
         except ParameterError as error:
             key = json.dumps({"fixed": fixed_json, "vary": point}, sort_keys=True)
             hash_hex = hashlib.sha256(key.encode()).hexdigest()[:16]

@@ -10,7 +10,8 @@ per-client: on a 2-core box each client would need its own solve (0.3–1 s of C
 What stays per browser: the camera (presets, follow-cam), the About modal and downloads,
 which go to the browser that clicked. Concurrency: callbacks from viser's thread pool only
 record requests; the solve worker (`runner.LatestRunner`) owns solving, the playback thread
-owns the scene (`playback.Playback`), and `_lock` guards the current solved state.
+owns the scene (`playback.Playback`), the Sweep tab's worker (`speed_sweep.SpeedSweep`) runs after
+each solve and stops at the next change, and `_lock` guards the current solved state.
 Trust: the browser is untrusted. Who may connect is `security`; every value a page sends passes
 `client_values.ClientValueGate` (its control's options or range, then the cost limit of
 `cost_limit`) before viser applies it or any callback here runs.
@@ -45,6 +46,7 @@ from .scenarios import named_scenarios
 from .scene import PreparedResult, TrackScene
 from .scene_geometry import color_bar_image, color_legend_markdown
 from .security import Access, install_access
+from .sweep_panel import SweepPanel
 
 OWN_SETTINGS = "your own settings"
 ANIMATE_CHOICES = ("Hertz", "Model 1", "Model 2")  # the keys of `scenarios_from_controls`
@@ -70,7 +72,9 @@ class ExplorerApp:
         initial: ControlValues = ControlValues(),
         playing: bool = True,
         access: Access | None = None,
+        sweep_options: dict | None = None,
     ):
+        """`sweep_options` go to the Sweep tab's worker (`speed_sweep.SpeedSweep`: speeds, travel, compute)."""
         self.server = server
         # Before anything is shown: only this server's origin (and token) connects, no share tunnel,
         # and every value a browser sends passes one gate (see `security`, `client_values`).
@@ -130,6 +134,8 @@ class ExplorerApp:
             self.gui_rail_plot = gui.add_plotly(go.Figure(), aspect=1.05)
             self.gui_shape_plot = gui.add_plotly(go.Figure(), aspect=1.05)
             self.gui_rotation_plot = gui.add_plotly(go.Figure(), aspect=1.05)
+        with tabs.add_tab("Sweep", viser.Icon.CHART_DOTS):
+            self.sweep_panel = SweepPanel(server, gui, **(sweep_options or {}))
         with tabs.add_tab("Ground", viser.Icon.WAVE_SINE):
             self.gui_ground_text = gui.add_markdown("")
             self.gui_ground_plot = gui.add_plotly(go.Figure(), aspect=1.05)
@@ -168,6 +174,7 @@ class ExplorerApp:
         """Say at once what is being solved and mark the shown result stale until the new one arrives."""
         self.gui_state.content = solving_line(values)
         self.gui_stale.content = "*These charts show the previous result; the new one is being solved.*"
+        self.sweep_panel.cancel()  # the sweep never competes with a solve
         solved = self.solved
         self.gui_stale.visible = solved is not None
         if solved is not None:
@@ -284,8 +291,10 @@ class ExplorerApp:
             self.gui_state.content = f"Solved in {status.seconds:.2f} s"
             self.gui_progress.visible = False
             self.gui_stale.visible = False
+            self._start_sweep()
         elif status.state == "error":
             self.gui_stale.visible = False
+            self._start_sweep()  # the last good result's sweep again (its points are cached)
             solved = self.solved
             if solved is not None:  # the shown result is the last good one again, not "being replaced"
                 self.gui_summary_line.content = status_line(solved.results)
@@ -294,6 +303,12 @@ class ExplorerApp:
                 "The page still shows the last good result."
             )
             self.gui_progress.visible = False
+
+    def _start_sweep(self) -> None:
+        """Contact force against speed for the result on show (its first model), after its solve."""
+        solved = self.solved
+        if solved is not None:
+            self.sweep_panel.start(*next(iter(solved.results.items())))
 
     # ------------------------------------------------------------------ rail shape (on pause/scrub)
     def _request_rail_shape(self, index: int) -> None:
@@ -425,6 +440,7 @@ class ExplorerApp:
         self.runner.stop()
         self.shape_runner.stop()
         self.animate_runner.stop()
+        self.sweep_panel.stop()
         self.playback.stop()
 
 

@@ -143,3 +143,32 @@ def test_points_already_computed_are_drawn_from_the_cache(sweep_of):
     sweep.request(preset("paper", {"flat.depth_mm": 2}), "Model 1")  # another scenario: new runs
     assert sweep.wait_idle(WAIT_S)
     assert len(runs.calls) == 2 * len(SPEEDS)
+
+
+@pytest.mark.slow
+def test_in_the_app_a_change_stops_the_sweep_before_its_solve_and_the_new_result_sweeps_again():
+    import dataclasses
+
+    from servers import solved_app
+
+    runs = FakeRuns(allowed=1)
+    with solved_app(playing=False, sweep_options={"compute": runs, "speeds_kmh": SPEEDS}) as app:
+        sweep = app.sweep_panel.sweep
+        assert wait_for(lambda: len(runs.calls) == 2)  # after the first solve: one point done, one running
+        first = sweep.generation
+        solves = app.runner.generation
+        app._request_solve(dataclasses.replace(app.solved.values, speed_kmh=72.0))
+        assert wait_for(lambda: runs.stopped == [10.0])  # stopped at once, not after the new solve
+        assert app.runner.generation == solves + 1
+        assert wait_for(lambda: app.solved.values.speed_kmh == 72.0 and sweep.generation > first + 1)
+        runs.allow()
+        assert sweep.wait_idle(WAIT_S) and wait_for(lambda: sweep.last_view.state == "done")
+        last = sweep.last_view
+        assert [p.speed_kmh for p in last.points] == list(SPEEDS)
+        # the new sweep is of the new result's scenario (all but speed and travel)
+        assert last.static_contact_force_N == app.solved.results["Hertz"].static_contact_force_N.max()
+        assert wait_for(lambda: "4 of 4 speeds" in _subtitle(app))  # and the page's chart shows it
+
+
+def _subtitle(app):
+    return " ".join(a.text for a in app.sweep_panel.gui_plot.figure.layout.annotations)

@@ -4,7 +4,8 @@ Prints one table row per (preset, model): k, degrees of freedom, time steps, the
 time of N runs (result assembly included, numba compilation excluded by a warm-up run), and
 simulated seconds per wall second; then Model 2's cost relative to Model 1 on the same scenario.
 Rows: each preset with Models 1, 2 and Hertz (Model 2 on Model 1's time base), the converged preset
-with a soft spot and a transition (a heterogeneous track, the twisted foundation route), and Hertz
+with a soft spot and a transition (a heterogeneous track, the twisted foundation route), the same
+with a hanging sleeper (1 mm gap), the uniform one on an under-ballast mat, and Hertz
 on the explorer's default at 36 and 120 km/h. Targets: paper ≤ 50 ms; converged ≤ 300 ms; Model 2
 and Hertz ≤ 1.5 × Model 1; a heterogeneous track ≤ 1.5 × the uniform one; Hertz default ≤ 0.5 s.
 
@@ -24,7 +25,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import dataclasses  # noqa: E402
 
 from vti.model import build_system, preset, simulate  # noqa: E402
-from vti.model.track import Zone  # noqa: E402
+from vti.model.track import HangingSleeper, Zone  # noqa: E402
 
 
 def time_runs(scenario, runs: int) -> tuple[float, object]:
@@ -53,6 +54,8 @@ def machine_reference_us(repeats: int = 2000) -> float:
 
 
 ZONES = (Zone(40.0, 46.0, {"subgrade_factor": 0.3}), Zone(60.0, 75.0, {"subgrade_factor": 4.0}, ramp_m=3.0))
+HANGING = (HangingSleeper(50.0, 1.0),)  # every wheel passes over it during the 40 m
+UBM = {"foundation.under_ballast_mat_stiffness_N_m": 30e6, "foundation.under_ballast_mat_damping_N_s_m": 23.87e3}
 
 
 def scenarios(presets):
@@ -66,6 +69,8 @@ def scenarios(presets):
                  (name, "hertz", one.with_overrides({"run.model": "hertz"}))]  # fmt: skip
         if name == "converged":
             rows.append((name, "1 + zones", dataclasses.replace(one, zones=ZONES)))
+            rows.append((name, "1 + zones + hang", dataclasses.replace(one, zones=ZONES, hanging_sleepers=HANGING)))
+            rows.append((name, "1 + ubm", one.with_overrides(UBM)))
             rows.append((name, "hertz 120 km/h", one.with_overrides({"run.model": "hertz", "run.speed_kmh": 120})))
     return rows
 
@@ -90,9 +95,9 @@ def main(runs: int = 5, presets: tuple[str, ...] = ("paper", "converged")) -> li
         print(f"{name}: Model 2 / Model 1 = {wall[(name, '2')] / one:.2f}, Hertz / Model 1 = "
               f"{wall[(name, 'hertz')] / one:.2f}")  # fmt: skip
     if ("converged", "1 + zones") in wall:
-        print(
-            f"converged: zones / uniform (Model 1) = {wall[('converged', '1 + zones')] / wall[('converged', '1')]:.2f}"
-        )
+        uniform = wall[("converged", "1")]
+        for label in ("1 + zones", "1 + zones + hang", "1 + ubm"):
+            print(f"converged: {label} / uniform (Model 1) = {wall[('converged', label)] / uniform:.2f}")
     print(
         f"machine reference, (302×302)·(302×5) product: {reference_before:.1f} µs before, "
         f"{machine_reference_us():.1f} µs after"

@@ -111,14 +111,16 @@ def test_a_wheel_at_the_end_clearance_deflects_like_one_in_mid_rail(converged):
         static_solution(converged, RAIL_END_CLEARANCE_M - 0.5 - offset)
 
 
-def _rail_deflection_under_a_point_load_m(scenario, x_m: float, load_N: float = 1e5) -> float:
-    """The track alone (no vehicle) under a point load on the rail at x, solved densely."""
+def _rail_deflection_under_a_point_load_m(scenario, x_m, load_N: float = 1e5):
+    """The track alone (no vehicle) under a point load on the rail at x (one or several positions,
+    each loaded on its own), solved densely: the deflection under the load."""
     system = build_system(scenario)
     K = system.track_stiffness[10:, 10:]
-    phi = system.rail_basis_at(np.array([x_m]))[0]
-    F = np.zeros(K.shape[0])
-    F[: system.n_rail] = -load_N * phi
-    return float(-(phi @ np.linalg.solve(K, F)[: system.n_rail]))
+    phi = system.rail_basis_at(np.atleast_1d(np.asarray(x_m, dtype=float)))  # (n_x, n_z)
+    F = np.zeros((K.shape[0], len(phi)))
+    F[: system.n_rail] = -load_N * phi.T
+    w = -np.einsum("xz,zx->x", phi, np.linalg.solve(K, F)[: system.n_rail])
+    return float(w[0]) if np.ndim(x_m) == 0 else w
 
 
 def test_a_point_load_over_a_stiffness_jump_matches_two_semi_infinite_winkler_beams():
@@ -146,3 +148,58 @@ def test_a_point_load_over_a_stiffness_jump_matches_two_semi_infinite_winkler_be
     assert w_jump == pytest.approx(P / (2 * EI * (b1**3 + b1**2 * b2 + b1 * b2**2 + b2**3)), rel=0.02)
     assert w_uniform == pytest.approx(P * b1 / (2 * k1), rel=0.02)
     assert w_jump < w_uniform
+
+
+def _discrete_fe_deflection_under_load_m(scenario, x_m, elements_per_bay: int = 8) -> np.ndarray:
+    """An independent track: the rail as Euler–Bernoulli beam elements (Hermite cubics, exact at the
+    nodes for nodal loads) with free ends, a node at every sleeper, the pads as discrete springs onto
+    the same sleeper–ballast chain, under a unit point load at the node at each x in turn."""
+    from vti.model import foundation as fnd
+
+    rail, f = scenario.rail, scenario.foundation
+    props = build_system(scenario).sleeper_props
+    h = f.sleeper_spacing_m / elements_per_bay
+    n_el = int(round(rail.length_m / h))
+    n_r = 2 * (n_el + 1)
+    K = np.zeros((n_r + 2 * props.n, n_r + 2 * props.n))
+    EI = rail.bending_stiffness_N_m2
+    element = EI / h**3 * np.array(
+        [[12, 6 * h, -12, 6 * h], [6 * h, 4 * h * h, -6 * h, 2 * h * h],
+         [-12, -6 * h, 12, -6 * h], [6 * h, 2 * h * h, -6 * h, 4 * h * h]]
+    )  # fmt: skip
+    for e in range(n_el):
+        K[2 * e : 2 * e + 4, 2 * e : 2 * e + 4] += element
+    K[n_r:, n_r:] += fnd.foundation_stiffness(props)
+    for i, node in enumerate(np.rint(props.x_m / h).astype(int)):
+        rail_dof, sleeper_dof = 2 * node, n_r + i
+        k = props.pad_stiffness_N_m[i]
+        K[rail_dof, rail_dof] += k
+        K[sleeper_dof, sleeper_dof] += k
+        K[rail_dof, sleeper_dof] -= k
+        K[sleeper_dof, rail_dof] -= k
+    load_dofs = 2 * np.rint(np.asarray(x_m) / h).astype(int)
+    F = np.zeros((K.shape[0], len(load_dofs)))
+    F[load_dofs, np.arange(len(load_dofs))] = -1.0
+    return -np.linalg.solve(K, F)[load_dofs, np.arange(len(load_dofs))]
+
+
+def test_the_deflection_varies_across_a_sleeper_bay_as_in_a_discrete_finite_element_track():
+    """A load moved across the bay around the sleeper at 45.3 m: how much the rail under it deflects
+    more at mid-bay than over the sleeper. The global basis needs its shortest wavelength at half the
+    sleeper spacing, k = 2l/l_s = 300, for this variation: there it is within 2 % of the discrete FE
+    track's, while k = 150 (the converged preset) gives about 25 % less (docs/model.md, Resolution)."""
+    base = preset("converged")
+    x = 45.3 + np.linspace(-0.3, 0.3, 9)
+    fe = _discrete_fe_deflection_under_load_m(base, x)
+    spread_fe = fe.max() - fe.min()
+    assert spread_fe > 0.005 * fe.mean()  # the bay variation is there to be resolved
+
+    def spread(k):
+        w = _rail_deflection_under_a_point_load_m(base.with_overrides({"rail.n_harmonics": k}), x, 1.0)
+        return w.max() - w.min(), w.mean()
+
+    spread_300, mean_300 = spread(2 * round(base.rail.length_m / base.foundation.sleeper_spacing_m))
+    spread_150, _ = spread(150)
+    assert spread_300 == pytest.approx(spread_fe, rel=0.02)
+    assert mean_300 == pytest.approx(fe.mean(), rel=2e-3)
+    assert spread_150 < 0.8 * spread_fe

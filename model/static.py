@@ -73,6 +73,11 @@ class StaticSolution:
                 self.rail_deflection(np.linspace(0, self.scenario.rail.length_m, 1501)).min()
             ),
             "sleeper_displacement_max_m": float(np.abs(self.sleeper_m).max()),
+            **(
+                {"hanging_support_force_N": [float(v) for v in self.support_force_N]}
+                if self.scenario.hanging_sleepers
+                else {}
+            ),
         }
 
 

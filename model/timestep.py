@@ -15,6 +15,9 @@ from .errors import ParameterError
 from .parameters import Scenario, flat_chord_length_m
 
 STEPS_PER_FLAT = 7  # automatic choice
+# Hertz: the landing after a flight is an impact on the stiff contact, which the flat's passage must
+# resolve finely at line speed (benchmarks/accuracy_table.py measures it)
+STEPS_PER_FLAT_HERTZ = 28
 STEPS_PER_BAY = 24
 STEPS_PER_CONTACT_PERIOD = 24
 STEPS_PER_ROUGHNESS_WAVELENGTH = 12
@@ -48,7 +51,8 @@ def _limits(scenario: Scenario) -> dict[str, tuple[float, float]]:
         scales["sleeper bay passage (l_s / V)"] = (f.sleeper_spacing_m / speed, STEPS_PER_BAY)
         if scenario.flat.depth_m > 0:
             chord = flat_chord_length_m(scenario.flat.depth_m, v.wheel_radius_m)
-            scales["wheel-flat passage (L_f / V)"] = (chord / speed, STEPS_PER_FLAT)
+            steps = STEPS_PER_FLAT_HERTZ if contact_law(run.model).code == HERTZ else STEPS_PER_FLAT
+            scales["wheel-flat passage (L_f / V)"] = (chord / speed, steps)
         if scenario.roughness.profile != "none":
             scales["shortest roughness wavelength / V"] = (
                 scenario.roughness.wavelength_min_m / speed,

@@ -37,6 +37,7 @@ from .client_values import ClientValueGate
 from .controls import ControlPanel, ControlValues, scenario_from_controls, scenarios_from_controls, versus_scenario
 from .cost_limit import check_solve, solve_refusal
 from .exports import caption_lines, csv_bytes, gif_bytes, npz_bytes, png_bytes, replay_html
+from .ghost import ghost_label
 from .live_charts import add_force_uplot, status_line
 from .playback import Playback
 from .presenter import PresenterControl, solving_line
@@ -61,6 +62,15 @@ class Solved:
     versus: object = None  # the first model on the comparison package (Result), or None
 
 
+@dataclass(frozen=True)
+class PreviousRun:
+    """The run shown before the current one, kept for its ghost: its controls and its animated Result."""
+
+    values: ControlValues
+    label: str  # the model it animated ("Hertz", "Model 1", …)
+    result: object
+
+
 class ExplorerApp:
     """Builds the page on `server` and starts the worker threads; `stop()` ends them."""
 
@@ -79,6 +89,8 @@ class ExplorerApp:
         server.on_client_connect(lambda client: ClientValueGate(client.gui))
         self._lock = threading.Lock()
         self._solved: Solved | None = None
+        self._previous: PreviousRun | None = None  # the ghost's run
+        self._chart_lock = threading.Lock()  # the force and rail-shape charts are written from three threads
         self._static_cache: dict = {}
         self._basis_key = None
         server.gui.configure_theme(control_width="large", show_share_button=False, brand_color=(38, 92, 160))
@@ -124,6 +136,11 @@ class ExplorerApp:
             gui.add_image(color_bar_image(), label="Colours", format="png")
             self.gui_legend = gui.add_markdown("")
         with tabs.add_tab("Charts", viser.Icon.CHART_LINE):
+            self.gui_ghost = gui.add_checkbox(
+                "Show previous run (ghost)",
+                True,
+                hint="Keep the run before this one in the force and rail-shape charts, grey and dashed, to compare.",
+            )
             self.gui_stale = gui.add_markdown("", visible=False)
             self.gui_summary = gui.add_markdown("")
             self.gui_force_plot = gui.add_plotly(go.Figure(), aspect=1.05)
@@ -162,6 +179,7 @@ class ExplorerApp:
         self.panel.on_user_change(self.presenter.report_change)
         self.panel.on_user_change(self._own_settings)
         self.gui_scenario.on_update(self._scenario_chosen)
+        self.gui_ghost.on_update(lambda _: self._show_ghost_choice())
         self._request_solve(initial)  # the default scenario; also warms up the numba kernels
 
     def _request_solve(self, values: ControlValues) -> None:
@@ -201,6 +219,9 @@ class ExplorerApp:
         """Hand the result to playback first (it plays at the next frame), then refresh the charts."""
         with self._lock:  # playback and `_solved` change together (see `_show_animated`)
             self.playback.set_result(solved.prepared)
+            old = self._solved
+            if old is not None:
+                self._previous = PreviousRun(old.values, old.prepared.label, old.prepared.result)
             self._solved = solved
             self._static_cache.clear()
         self.gui_animate.visible = len(solved.results) > 1
@@ -233,8 +254,8 @@ class ExplorerApp:
 
     def _refresh_charts(self, solved: Solved) -> None:
         results = solved.results
+        self._show_force_chart()
         builders = (
-            (self.gui_force_plot, lambda: charts.contact_force_figure(results)),
             (self.gui_rail_plot, lambda: charts.rail_under_wheels_figure(results)),
             (self.gui_rotation_plot, lambda: charts.bogie_rotation_figure(results)),
         )
@@ -246,6 +267,27 @@ class ExplorerApp:
         if self._basis_key != rail:
             self.gui_basis_plot.figure = _panel_layout(charts.basis_functions_figure(rail, n_show=6))
             self._basis_key = rail
+
+    # ------------------------------------------------------------------ the previous run's ghost
+    def ghost(self) -> tuple[str, object] | None:
+        """(label, Result) of the previous run for the charts, or None (first solve, or the box unticked)."""
+        with self._lock:
+            previous, solved = self._previous, self._solved
+        if previous is None or solved is None or not self.gui_ghost.value:
+            return None
+        return ghost_label(previous.values, previous.label, solved.values), previous.result
+
+    def _show_force_chart(self) -> None:
+        """The contact-force chart of the current result, with the ghost if it is asked for."""
+        with self._chart_lock:  # built from the newest state, so the last writer is never stale
+            solved = self.solved
+            if solved is not None:
+                figure = charts.contact_force_figure(solved.results, ghost=self.ghost())
+                self.gui_force_plot.figure = _panel_layout(figure)
+
+    def _show_ghost_choice(self) -> None:
+        self._show_force_chart()
+        self._request_rail_shape(self.playback.frame_index())
 
     def _refresh_ground(self, solved: Solved) -> None:
         """The force into the ground under the mid-track sleeper, per 1/3-octave band, for the track's
@@ -314,10 +356,12 @@ class ExplorerApp:
             static = static_solution(result.scenario, x_car, model=result.scenario.run.model)
             self._static_cache[key] = static
         others = {label: other for label, other in solved.results.items() if other is not result}
-        return charts.rail_shape_figure(result, index, static=static, others=others)
+        return charts.rail_shape_figure(result, index, static=static, others=others, ghost=self.ghost())
 
     def _show_rail_shape(self, index, figure) -> None:
-        if figure is not None:
+        if figure is None:
+            return
+        with self._chart_lock:
             self.gui_shape_plot.figure = _panel_layout(figure)
             t = self.solved.prepared.result.t_s
             t_s = float(t[min(max(int(index), 0), len(t) - 1)])  # the time charts' cursors follow the pause

@@ -5,7 +5,7 @@ import plotly.graph_objects as go
 import pytest
 
 from vti import charts
-from vti.model import preset, static_solution
+from vti.model import preset, simulate, static_solution
 from vti.model.compare import compare_models, compare_results, slow_vs_static
 from vti.model.rail_basis import rail_basis
 
@@ -116,3 +116,23 @@ def test_summary_markdown_reports_forces_loss_and_cost(results):
     for label, run in results.items():
         headline = f"{label}: CONTACT LOSS (P < 0)" if run.contact_loss_intervals() else f"{label}: no contact loss"
         assert headline in text
+
+
+def test_a_ghost_is_grey_and_dashed_under_the_runs_and_left_out_after_its_run_ended(results):
+    r, first = results["Model 1"], results["Model 2"]
+    ghost = ("previous: 30 km/h, Model 2", first)
+    fig = charts.contact_force_figure({"Model 1": r}, ghost=ghost)
+    assert [t.name for t in fig.data[:4]] == [ghost[0]] * 4 and len(fig.data) == 8  # under the run's lines
+    assert sum(t.showlegend is not False for t in fig.data[:4]) == 1  # one legend entry
+    np.testing.assert_allclose(fig.data[3].y, first.contact_force_N[:, 3] / 1e3)
+    assert fig.data[0].line.dash == "dash" and fig.data[0].line.color == charts.GHOST_LINE["color"]
+    i = len(r.t_s) // 2
+    shape = charts.rail_shape_figure(r, i, ghost=ghost)
+    ghost_trace = _trace(shape, ghost[0])
+    j = int(np.searchsorted(first.t_s, r.t_s[i]))
+    np.testing.assert_allclose(ghost_trace.y, first.rail_deflection(np.asarray(ghost_trace.x), j) * 1e3)
+    shorter = ("previous: a shorter run", simulate(preset("paper", {"run.travel_m": 1.0})))
+    assert shorter[1].t_s[-1] < r.t_s[-1]
+    late = charts.rail_shape_figure(r, len(r.t_s) - 1, ghost=shorter)
+    assert shorter[0] not in [t.name for t in late.data]  # no shape after the ghost's run ended
+    assert shorter[0] in [t.name for t in charts.rail_shape_figure(r, 0, ghost=shorter).data]

@@ -4,6 +4,8 @@ Every builder takes finished model objects (`Result`, `StaticSolution`, `SlowVsS
 metrics dicts) and returns a `plotly.graph_objects.Figure`; nothing here solves anything.
 Runs are passed as ``{label: Result}`` so that one chart can overlay Model 1 and Model 2;
 the first run is drawn solid, the next ones dashed, and each wheel keeps one colour everywhere.
+A `ghost` is one more run ``(label, Result)``, e.g. the explorer's previous run, drawn faint grey
+and dashed under the others with one legend entry (its label says which settings it was).
 Units: time in s, forces in kN, displacements in mm (sleeper and Fig. 2 difference in µm),
 rotations in mrad; the axis titles say so and the traces hold exactly those numbers.
 """
@@ -20,6 +22,8 @@ from vti.model.result import VEHICLE_DOFS
 TEMPLATE = "plotly_white"
 WHEEL_COLOURS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd")
 RUN_DASHES = ("solid", "dash", "dot", "dashdot")
+GHOST_LINE = dict(color="#9a9a9a", width=1.2, dash="dash")
+GHOST_GROUP = "ghost"  # the legendgroup of a ghost's traces
 _HEIGHT = 420
 
 
@@ -94,9 +98,36 @@ def _lines_per_wheel(fig: go.Figure, results: dict, history: str, scale: float) 
     return fig
 
 
-def contact_force_figure(results: dict, t_cursor_s=None) -> go.Figure:
-    """Contact force P_i(t) [kN] of wheels 1–4 (compression positive); below the zero line the wheel would lift."""
-    fig = _lines_per_wheel(go.Figure(), results, "contact_force_N", 1e-3)
+def _ghost_per_wheel(fig: go.Figure, ghost, history: str, scale: float) -> go.Figure:
+    """The ghost run's four wheels, grey and dashed, behind everything else; one legend entry."""
+    if ghost is None:
+        return fig
+    label, result = ghost
+    data = getattr(result, history)
+    for w in range(4):
+        fig.add_trace(
+            go.Scatter(
+                x=result.t_s,
+                y=data[:, w] * scale,
+                mode="lines",
+                name=label,
+                legendgroup=GHOST_GROUP,
+                showlegend=w == 0,
+                hovertext=f"{label} · w{w + 1}",
+                opacity=0.8,
+                line=GHOST_LINE,
+            )
+        )
+    return fig
+
+
+def contact_force_figure(results: dict, t_cursor_s=None, ghost=None) -> go.Figure:
+    """Contact force P_i(t) [kN] of wheels 1–4 (compression positive); below the zero line the wheel would lift.
+
+    `ghost` is ``(label, Result)`` drawn faint under the runs, or None.
+    """
+    fig = _ghost_per_wheel(go.Figure(), ghost, "contact_force_N", 1e-3)
+    fig = _lines_per_wheel(fig, results, "contact_force_N", 1e-3)
     fig.add_hline(
         y=0.0,
         line=dict(color="black", width=1),
@@ -119,15 +150,33 @@ def rail_points(rail, per_metre: float = 20.0) -> np.ndarray:
     return np.linspace(0.0, rail.length_m, int(rail.length_m * per_metre) + 1)
 
 
-def rail_shape_figure(result, time_index: int, static=None, others: dict | None = None) -> go.Figure:
+def rail_shape_figure(result, time_index: int, static=None, others: dict | None = None, ghost=None) -> go.Figure:
     """y_r(x) [mm] along the whole rail at one time sample, with the wheels, the sleepers and, dashed, `static`.
 
     `static` is a `StaticSolution` (e.g. at the same car-body position), or None. `others` are
     more runs ``{label: Result}`` (e.g. Model 2) drawn at the time sample nearest the same t.
+    `ghost` is ``(label, Result)`` drawn faint at the same t, or None; a ghost whose run ended
+    before t is left out (its rail has no shape then).
     """
     x = rail_points(result.scenario.rail)
     t_now = float(result.t_s[time_index])
-    fig = go.Figure(
+    fig = go.Figure()
+    if ghost is not None and ghost[1].t_s[0] <= t_now <= ghost[1].t_s[-1]:
+        label, previous = ghost
+        j = int(np.clip(np.searchsorted(previous.t_s, t_now), 0, len(previous.t_s) - 1))
+        x_ghost = rail_points(previous.scenario.rail)
+        fig.add_trace(
+            go.Scatter(
+                x=x_ghost,
+                y=previous.rail_deflection(x_ghost, j) * 1e3,
+                mode="lines",
+                name=label,
+                legendgroup=GHOST_GROUP,
+                opacity=0.8,
+                line=GHOST_LINE,
+            )
+        )
+    fig.add_trace(
         go.Scatter(
             x=x,
             y=result.rail_deflection(x, time_index) * 1e3,

@@ -37,6 +37,7 @@ from .client_values import ClientValueGate
 from .controls import ControlPanel, ControlValues, scenario_from_controls, scenarios_from_controls, versus_scenario
 from .cost_limit import check_solve, solve_refusal
 from .exports import caption_lines, csv_bytes, gif_bytes, npz_bytes, png_bytes, replay_html
+from .frames import GhostRail
 from .ghost import ghost_label
 from .live_charts import add_force_uplot, status_line
 from .playback import Playback
@@ -60,6 +61,7 @@ class Solved:
     prepared: PreparedResult
     seconds: float
     versus: object = None  # the first model on the comparison package (Result), or None
+    previous: PreviousRun | None = None  # the run shown while this one was solved: its ghost
 
 
 @dataclass(frozen=True)
@@ -89,7 +91,6 @@ class ExplorerApp:
         server.on_client_connect(lambda client: ClientValueGate(client.gui))
         self._lock = threading.Lock()
         self._solved: Solved | None = None
-        self._previous: PreviousRun | None = None  # the ghost's run
         self._chart_lock = threading.Lock()  # the force and rail-shape charts are written from three threads
         self._static_cache: dict = {}
         self._basis_key = None
@@ -213,15 +214,16 @@ class ExplorerApp:
         versus_result = simulate(versus) if versus is not None else None
         label = self.gui_animate.value if self.gui_animate.value in results else next(iter(results))
         prepared = PreparedResult.build(results[label], label, self.scene.mesh)
-        return Solved(values, results, prepared, time.perf_counter() - start, versus_result)
+        shown = self.solved  # the run on screen now becomes this one's ghost, in the charts and the scene
+        previous = None if shown is None else PreviousRun(shown.values, shown.prepared.label, shown.prepared.result)
+        if previous is not None:
+            prepared.ghost = GhostRail.build(previous.result, self.scene.mesh)
+        return Solved(values, results, prepared, time.perf_counter() - start, versus_result, previous)
 
     def _publish(self, values: ControlValues, solved: Solved) -> None:
         """Hand the result to playback first (it plays at the next frame), then refresh the charts."""
         with self._lock:  # playback and `_solved` change together (see `_show_animated`)
             self.playback.set_result(solved.prepared)
-            old = self._solved
-            if old is not None:
-                self._previous = PreviousRun(old.values, old.prepared.label, old.prepared.result)
             self._solved = solved
             self._static_cache.clear()
         self.gui_animate.visible = len(solved.results) > 1
@@ -238,7 +240,9 @@ class ExplorerApp:
             solved = self._solved
         if solved is None or label not in solved.results or solved.prepared.label == label:
             return None
-        return solved, PreparedResult.build(solved.results[label], label, self.scene.mesh)
+        prepared = PreparedResult.build(solved.results[label], label, self.scene.mesh)
+        prepared.ghost = solved.prepared.ghost
+        return solved, prepared
 
     def _show_animated(self, _label: str, built) -> None:
         if built is None:
@@ -271,9 +275,9 @@ class ExplorerApp:
     # ------------------------------------------------------------------ the previous run's ghost
     def ghost(self) -> tuple[str, object] | None:
         """(label, Result) of the previous run for the charts, or None (first solve, or the box unticked)."""
-        with self._lock:
-            previous, solved = self._previous, self._solved
-        if previous is None or solved is None or not self.gui_ghost.value:
+        solved = self.solved
+        previous = None if solved is None else solved.previous
+        if previous is None or not self.gui_ghost.value:
             return None
         return ghost_label(previous.values, previous.label, solved.values), previous.result
 
@@ -286,6 +290,7 @@ class ExplorerApp:
                 self.gui_force_plot.figure = _panel_layout(figure)
 
     def _show_ghost_choice(self) -> None:
+        self.playback.set_ghost(self.gui_ghost.value)
         self._show_force_chart()
         self._request_rail_shape(self.playback.frame_index())
 

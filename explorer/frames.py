@@ -8,7 +8,7 @@ playback thread computes frames and viser's event loop only sends them (`scene.T
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -31,6 +31,26 @@ BONE_STEP_M = 0.0025  # drawn bone heights are rounded to 2.5 mm: a bone that mo
 LABEL_ABOVE_ROOF_M = 0.15  # the legend's and label's frame sits this far above the highest drawn roof
 
 
+@dataclass(frozen=True)
+class GhostRail:
+    """The previous run's rail, drawn faint beside the near rail at the same time (the 3D ghost)."""
+
+    result: object
+    phi_stations: np.ndarray  # (n_stations, n_z) of the previous run's rail
+
+    @classmethod
+    def build(cls, result, mesh) -> GhostRail:
+        return cls(result, rail_basis_at(result, mesh.x_stations_m))
+
+    def heights(self, t_s: float, exaggeration: float) -> np.ndarray | None:
+        """Drawn bone heights at time `t_s`, or None when the previous run did not last that long."""
+        t = self.result.t_s
+        if not t[0] <= t_s <= t[-1]:
+            return None
+        j = int(np.clip(np.searchsorted(t, t_s), 0, len(t) - 1))
+        return np.round(exaggeration * (self.phi_stations @ self.result.rail_coords[j]) / BONE_STEP_M) * BONE_STEP_M
+
+
 @dataclass
 class PreparedResult:
     """A Result plus the per-solve data its frames need (built off the playback thread)."""
@@ -48,6 +68,7 @@ class PreparedResult:
     exaggeration_limit: float
     car_rise_m: float  # largest rise of the car roof over the run, before × exag (keeps labels above it)
     subgrade_max_N: float  # largest force into the subgrade under any sleeper: the top of the strip's scale
+    ghost: GhostRail | None = field(default=None)  # the previous run's rail, if there was one
 
     @classmethod
     def build(cls, result, label: str, mesh) -> PreparedResult:
@@ -91,6 +112,7 @@ class FrameState:
     label: str
     label_position: tuple
     strip_colors: np.ndarray | None = None  # (N, 3) sRGB when the force strip is shown
+    ghost_rail: np.ndarray | None = None  # the previous run's drawn rail bone heights, when shown
 
 
 def exaggeration_text(requested: float, drawn: float) -> str:
@@ -100,9 +122,18 @@ def exaggeration_text(requested: float, drawn: float) -> str:
 
 
 def compute_frame(
-    prepared: PreparedResult, i: int, exaggeration: float, spring_rest, t_label: str = "", strip: bool = False
+    prepared: PreparedResult,
+    i: int,
+    exaggeration: float,
+    spring_rest,
+    t_label: str = "",
+    strip: bool = False,
+    ghost: bool = False,
 ) -> FrameState:
-    """The drawing of time index `i` (pure: any thread may compute it); `spring_rest`: the spring bones' rest."""
+    """The drawing of time index `i` (pure: any thread may compute it); `spring_rest`: the spring bones' rest.
+
+    `strip`: colour the force strip; `ghost`: draw the previous run's rail (if any) at the same time.
+    """
     r = prepared.result
     i = int(np.clip(i, 0, len(r.t_s) - 1))
     e = prepared.drawn_exaggeration(exaggeration)
@@ -144,6 +175,7 @@ def compute_frame(
         strip_colors=strip_colors(r.subgrade_force_N[i], prepared.subgrade_max_N)
         if strip and hasattr(r, "subgrade_force_N")
         else None,
+        ghost_rail=prepared.ghost.heights(float(r.t_s[i]), e) if ghost and prepared.ghost is not None else None,
     )
 
 

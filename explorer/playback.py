@@ -87,6 +87,7 @@ class Playback:
         self._held = False
         self._exporting = False
         self._strip = False
+        self._ghost = True  # draw the previous run's rail (when the result carries one)
         self._trace: ForceTrace | None = None
         self._stopped = threading.Event()
         self.frames_drawn = 0
@@ -119,6 +120,11 @@ class Playback:
         with self._lock:
             self._playing, self._dirty = playing, True
         self.gui_playing.value = playing
+
+    def set_ghost(self, on: bool) -> None:
+        """Draw the previous run's rail beside the rail (the 3D side of "Show previous run (ghost)")."""
+        with self._lock:
+            self._ghost, self._dirty = bool(on), True
 
     def hold(self, on: bool) -> None:
         """Freeze the animation (no frames) while a solve runs: on a 2-core machine the solver, the
@@ -282,7 +288,7 @@ class Playback:
                 return
             self._dirty = False
             index, exaggeration, playing = self._index_locked(), self._exaggeration, self._playing
-            strip = self._strip
+            strip, ghost = self._strip, self._ghost
         if new is not None:
             self.pump.run(lambda: self._adopt(new, t_end))
         if self._flat_key != (id(prepared), exaggeration):
@@ -292,7 +298,7 @@ class Playback:
         # the time goes into the 3D label only when paused: label text reaches the picture through the
         # browser's slower interface path, so while playing it would trail the panel clock
         t_label = "" if playing else f"t = {prepared.result.t_s[index]:.3f} s"
-        state = self.scene.frame_state(prepared, index, exaggeration, t_label, strip=strip)
+        state = self.scene.frame_state(prepared, index, exaggeration, t_label, strip=strip, ghost=ghost)
         _keep(self.scene.frame_ms, 1000 * (time.perf_counter() - start))
         self.frames_drawn += 1
         self.pump.submit((prepared, state, new is not None or finished or not playing))

@@ -18,11 +18,13 @@ from .frames import BONE_STEP_M, FrameState, PreparedResult, compute_frame
 from .legend import force_legend_image
 from .scene_geometry import (
     GAUGE_HALF_M,
+    RAIL_HEIGHT_M,
+    RAIL_PROFILE_YZ,
     rail_mesh,
     to_instance_colors,
     track_layout,
 )
-from .skinning import arrow_skin, box, coil_springs, move_bones
+from .skinning import arrow_skin, box, coil_springs, move_bones, station_skin
 from .track_skins import TrackSkins
 from .vehicle_geometry import (
     BOGIE_DIMS_M,
@@ -42,6 +44,8 @@ SUN_INTENSITY = 0.35
 _X_AXIS_TO_Y = (np.cos(np.pi / 4), np.sin(np.pi / 4), 0.0, 0.0)  # cylinder axis z → −y
 _FACE_MINUS_Y = (np.cos(np.pi / 4), -np.sin(np.pi / 4), 0.0, 0.0)  # image plane upright, facing −y
 WHEEL_Y_M = (-GAUGE_HALF_M - 0.03, GAUGE_HALF_M + 0.03)
+GHOST_Y_M = -GAUGE_HALF_M - 0.16  # the previous run's rail: a slim grey bar just outside the near rail
+GHOST_SCALE = 0.35  # of the rail's cross-section, its top level with the rail head
 
 
 class TrackScene:
@@ -73,6 +77,7 @@ class TrackScene:
             cast_shadow=False,
         )
         self._build_vehicle(VehicleLayout.from_vehicle(scenario.vehicle))
+        self._build_ghost_rail()
         # force arrows as skinned meshes: their ends move with bones, applied in the same render
         # frame as the wheels (a changed arrow geometry would reach the picture a frame later)
         self.arrow_skin = arrow_skin()
@@ -139,6 +144,26 @@ class TrackScene:
         self._strip_x = x_sleepers
         self._track_key = key
         self._applied = {name: np.zeros(skin.n_bones) for name, skin in self.skins.items()}
+
+    def _build_ghost_rail(self) -> None:
+        """The previous run's rail (hidden until a frame carries it): the rail's stations, one bone each."""
+        profile = RAIL_PROFILE_YZ * GHOST_SCALE + (0.0, RAIL_HEIGHT_M * (1 - GHOST_SCALE))
+        mesh = rail_mesh(self._length, rails_y_m=(GHOST_Y_M,), profile_yz=profile)
+        skin = station_skin(mesh.vertices, mesh.faces, mesh.station_of_vertex, mesh.x_stations_m)
+        self.ghost_rail = self.server.scene.add_mesh_skinned(
+            "/track/ghost_rail",
+            skin.vertices,
+            skin.faces,
+            bone_wxyzs=np.tile([1.0, 0.0, 0.0, 0.0], (skin.n_bones, 1)),
+            bone_positions=skin.rest_positions,
+            skin_weights=skin.weights,
+            color=(245, 245, 250),
+            opacity=0.6,
+            cast_shadow=False,
+            receive_shadow=False,
+            visible=False,
+        )
+        self._ghost_applied = np.zeros(skin.n_bones)
 
     def _build_vehicle(self, layout: VehicleLayout) -> None:
         scene = self.server.scene
@@ -261,10 +286,16 @@ class TrackScene:
 
     # ------------------------------------------------------------------ per frame
     def frame_state(
-        self, prepared: PreparedResult, i: int, exaggeration: float, t_label: str = "", strip: bool = False
+        self,
+        prepared: PreparedResult,
+        i: int,
+        exaggeration: float,
+        t_label: str = "",
+        strip: bool = False,
+        ghost: bool = False,
     ) -> FrameState:
         """The drawing of time index `i` (pure: any thread may compute it)."""
-        return compute_frame(prepared, i, exaggeration, self.spring_skin.rest_positions, t_label, strip)
+        return compute_frame(prepared, i, exaggeration, self.spring_skin.rest_positions, t_label, strip, ghost)
 
     def apply(self, state: FrameState) -> None:
         """Send one frame, all of it inside one atomic block (run on viser's event loop by the app)."""
@@ -274,6 +305,7 @@ class TrackScene:
                 moved = np.flatnonzero(np.abs(heights - applied) > 0.25 * BONE_STEP_M)
                 move_bones(handle, moved, np.column_stack([np.zeros((len(moved), 2)), heights[moved]]))
                 applied[:] = heights
+            self._apply_ghost(state.ghost_rail)
             moved = np.flatnonzero(np.abs(state.spring_bones - self._springs_applied).max(axis=1) > 0.25 * BONE_STEP_M)
             move_bones(self.springs, moved, state.spring_bones[moved])
             self._springs_applied[moved] = state.spring_bones[moved]
@@ -317,6 +349,16 @@ class TrackScene:
             if self._last.get("label") != state.label:
                 self.label.text = state.label
                 self._last["label"] = state.label
+
+    def _apply_ghost(self, heights: np.ndarray | None) -> None:
+        shown = heights is not None and len(heights) == len(self._ghost_applied)
+        if self._last.get("ghost") != shown:
+            self.ghost_rail.visible = shown
+            self._last["ghost"] = shown
+        if shown:
+            moved = np.flatnonzero(np.abs(heights - self._ghost_applied) > 0.25 * BONE_STEP_M)
+            move_bones(self.ghost_rail, moved, np.column_stack([np.zeros((len(moved), 2)), heights[moved]]))
+            self._ghost_applied[:] = heights
 
     def show_frame(self, prepared: PreparedResult, i: int, exaggeration: float, label: str | None = None) -> float:
         """Compute and apply time index `i` on the calling thread; returns the work in ms (kept in `frame_ms`)."""

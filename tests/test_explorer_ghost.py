@@ -1,5 +1,6 @@
 """The ghost of the previous run: after a second solve the force and rail-shape charts carry the
-first run, labelled with its settings; never after the first solve, and not when unticked."""
+first run, labelled with its settings, and the 3D scene draws its rail; never after the first
+solve, and not when unticked."""
 
 import numpy as np
 import pytest
@@ -7,6 +8,7 @@ from servers import solved_app, wait_for
 
 from vti import charts
 from vti.explorer.controls import ControlValues
+from vti.explorer.frames import BONE_STEP_M
 from vti.explorer.ghost import ghost_label
 
 CHEAP = ControlValues(preset="paper", n_harmonics=10, model="1")
@@ -36,6 +38,7 @@ def test_after_two_solves_the_charts_carry_the_previous_run_until_unticked():
         assert app.ghost() is None  # nothing to compare with after the first solve
         assert not ghost_traces(app.gui_force_plot.figure) and not ghost_traces(app.gui_shape_plot.figure)
         assert app.gui_ghost.value is True  # on by default
+        assert app.playback.prepared.ghost is None and not app.scene.ghost_rail.visible
 
         app.panel.gui_speed.value = 50.0  # a second solve
         assert wait_for(lambda: app.solved.values.speed_kmh == 50.0 and app.runner.wait_idle(0.05), 120)
@@ -49,6 +52,16 @@ def test_after_two_solves_the_charts_carry_the_previous_run_until_unticked():
         (shape,) = ghost_traces(app.gui_shape_plot.figure)
         assert shape.name == label
         np.testing.assert_allclose(shape.y, first.rail_deflection(np.asarray(shape.x), 0) * 1e3)
+        # the 3D scene draws the previous run's rail beside the rail, at the same time and exaggeration
+        assert wait_for(lambda: app.scene.ghost_rail.visible)
+        prepared = app.playback.prepared
+        i = len(prepared.result.t_s) // 3
+        j = int(np.searchsorted(first.t_s, prepared.result.t_s[i]))
+        state = app.scene.frame_state(prepared, i, 100.0, ghost=True)
+        e = prepared.drawn_exaggeration(100.0)
+        drawn = e * first.rail_deflection(app.scene.mesh.x_stations_m, j)
+        np.testing.assert_allclose(state.ghost_rail, drawn, atol=0.51 * BONE_STEP_M)
+        assert state.ghost_rail.min() < -4 * BONE_STEP_M  # the previous run's dip shows
 
         # a page may only send true or false to the box (the one value gate)
         assert app.gate.refusal(0, app.gui_ghost, {"value": "yes"}) is not None
@@ -57,6 +70,7 @@ def test_after_two_solves_the_charts_carry_the_previous_run_until_unticked():
         assert not ghost_traces(app.gui_force_plot.figure)
         assert wait_for(lambda: not ghost_traces(app.gui_shape_plot.figure))
         assert len(app.gui_force_plot.figure.data) == 4  # the current run is still drawn
+        assert wait_for(lambda: not app.scene.ghost_rail.visible)
 
         app.gui_ghost.value = True
         app.panel.gui_speed.value = 60.0  # the ghost moves on: now the 50 km/h run

@@ -1,4 +1,5 @@
-"""In real headless Chromium: a slider change leaves the previous run as a labelled ghost in the charts."""
+"""In real headless Chromium: a slider change leaves the previous run as a labelled ghost in the charts
+and as a faint rail in the 3D scene."""
 
 from __future__ import annotations
 
@@ -10,6 +11,13 @@ pytestmark = pytest.mark.browser
 # The names of every trace of every plotly chart the page holds (plotly keeps them on its div).
 PLOT_TRACE_NAMES = "() => [...document.querySelectorAll('.js-plotly-plot')].map(d => (d.data || []).map(t => t.name))"
 GHOST = "previous: 36 km/h, 1 mm flat, Hertz"
+# The 3D ghost rail as the page holds it: shown or not, and its lowest bone (its drawn dip) [m]
+READ_GHOST_RAIL = """() => {
+  const node = window.__viserMutable.nodeRefFromName['/track/ghost_rail'];
+  let skinned = null;
+  node.traverse((o) => { if (o.isSkinnedMesh) skinned = o; });
+  return [node.visible, Math.min(...skinned.skeleton.bones.map((b) => b.position.z))];
+}"""
 
 
 def test_a_slider_change_leaves_the_previous_run_as_a_ghost_in_the_charts(explorer, browser, artifacts):
@@ -38,7 +46,17 @@ def test_a_slider_change_leaves_the_previous_run_as_a_ghost_in_the_charts(explor
         chart.scroll_into_view_if_needed()
         chart.screenshot(path=str(artifacts / f"explorer_ghost_{name}.png"))
 
+    # the 3D scene draws the previous run's rail, dipping where its wheels were at this time
+    page.get_by_role("tab", name="View").click()
+    page.get_by_role("checkbox", name="Playing").uncheck()
+    page.get_by_role("button", name="Side").click()
+    page.wait_for_function(f"() => ({READ_GHOST_RAIL})()[0] && ({READ_GHOST_RAIL})()[1] < -0.01", timeout=WAIT_MS)
+    page.wait_for_timeout(1500)
+    page.locator("canvas").first.screenshot(path=str(artifacts / "explorer_ghost_scene.png"))
+    page.get_by_role("tab", name="Charts").click()
+
     page.get_by_role("checkbox", name="Show previous run (ghost)").uncheck()
     page.wait_for_function(f"() => !({PLOT_TRACE_NAMES})().some(names => names.includes({GHOST!r}))", timeout=WAIT_MS)
     assert app.gui_ghost.value is False
+    page.wait_for_function(f"() => !({READ_GHOST_RAIL})()[0]", timeout=WAIT_MS)
     page.close()

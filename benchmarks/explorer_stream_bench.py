@@ -8,7 +8,10 @@ byte-counting TCP proxy on localhost (it counts every server → browser byte, f
 frames the server applied, the server's resident memory before and after, and the server-side
 frame work. Target: <= 100 kB/s per browser while playing.
 
-Run: python benchmarks/explorer_stream_bench.py [--seconds 20]
+With `--ghost`, a second solve (60 km/h) runs first, so the scene also draws the previous run's
+rail (the 3D ghost) while it plays.
+
+Run: python benchmarks/explorer_stream_bench.py [--seconds 20] [--ghost]
 """
 
 from __future__ import annotations
@@ -113,15 +116,24 @@ def measure(app, counter, seconds: float) -> dict:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=20.0)
+    parser.add_argument("--ghost", action="store_true", help="solve a second scenario first: the ghost rail plays too")
     args = parser.parse_args()
     import viser
     from playwright.sync_api import sync_playwright
 
     from vti.explorer.app import build_app
+    from vti.explorer.security import Access
 
     server = viser.ViserServer(host="127.0.0.1", port=free_port(), verbose=False)
-    app = build_app(server)
+    # The page reaches the server through the proxy's port, so its Host header names that port, which
+    # the same-origin check refuses for a loopback policy; the wildcard policy accepts any Host (the
+    # server still listens on 127.0.0.1 only).
+    app = build_app(server, access=Access(host="0.0.0.0"))
     assert app.runner.wait_idle(120), "the default scenario did not solve"
+    if args.ghost:
+        app.panel.gui_speed.value = 60.0
+        time.sleep(0.5)
+        assert app.runner.wait_idle(120) and app.solved.prepared.ghost is not None, "no second solve"
     counter = CountingProxy(server.get_port())
     with sync_playwright() as p:
         browser = launch_chromium(p)

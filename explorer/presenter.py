@@ -15,7 +15,7 @@ import viser
 from viser import _messages
 
 from .client_values import ClientValueGate, label_of
-from .controls import ControlValues
+from .controls import MODEL_LABELS, MODELS_OF_KEY, ControlValues
 from .security import Access, connection_path
 
 RESEND_DISABLED_S = 2.0
@@ -24,7 +24,8 @@ VIEWER_REFUSAL = "only the presenter can change the session (this page watches; 
 
 def solving_line(values: ControlValues) -> str:
     """What the page says at once after a change, before the solve finishes."""
-    model = {"1": "Model 1", "2": "Model 2"}.get(values.model, "Models 1 and 2")
+    labels = [MODEL_LABELS[m] for m in MODELS_OF_KEY.get(values.model, ())] or [str(values.model)]
+    model = labels[0] if len(labels) == 1 else ", ".join(labels[:-1]) + " and " + labels[-1]
     flat = f"{values.flat_depth_mm:g} mm flat on wheel {values.flat_wheel}" if values.flat_depth_mm > 0 else "no flat"
     return (
         f"**solving:** {values.speed_kmh:g} km/h, {flat}, foundation ×{values.foundation_factor:g}, "

@@ -9,7 +9,8 @@ import websockets.exceptions
 from servers import solved_app, wait_for
 from viser_wire import WireClient
 
-from vti.explorer.presenter import VIEWER_REFUSAL
+from vti.explorer.controls import ControlValues
+from vti.explorer.presenter import VIEWER_REFUSAL, solving_line
 from vti.explorer.security import Access
 
 WAIT_S = float(os.environ.get("VTI_TEST_WAIT_S", "60"))  # an upper bound for every poll, not a speed check
@@ -36,6 +37,13 @@ def pages(app):
 
 def disabled_updates(page: WireClient, uuid: str) -> list:
     return [m for m in page.received("GuiUpdateMessage") if m["uuid"] == uuid and m["updates"].get("disabled")]
+
+
+def test_the_solving_line_names_the_contact_models_being_solved():
+    assert ", Hertz, k = 150" in solving_line(ControlValues())  # the default: Hertz, not "Models 1 and 2"
+    assert ", Model 1 and Model 2, " in solving_line(ControlValues(model="both"))
+    assert ", Hertz, Model 1 and Model 2, " in solving_line(ControlValues(model="all"))
+    assert ", Model 2, " in solving_line(ControlValues(model="2"))
 
 
 def test_a_viewer_cannot_change_the_session_and_is_told_why(app, pages):

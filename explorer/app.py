@@ -140,7 +140,8 @@ class ExplorerApp:
             self.gui_ghost = gui.add_checkbox(
                 "Show previous run (ghost)",
                 True,
-                hint="Keep the run before this one in the force and rail-shape charts, grey and dashed, to compare.",
+                hint="Keep the run before this one to compare: grey and dashed in the force and rail-shape charts, "
+                "a faint bar beside the near rail in the 3D scene.",
             )
             self.gui_stale = gui.add_markdown("", visible=False)
             self.gui_summary = gui.add_markdown("")

@@ -1,7 +1,8 @@
 """The ghost of the previous run: what it is called in the charts, so that a class can compare.
 
 After each new solve the previous one stays in the contact-force and rail-shape charts as a
-faint grey dashed trace (`vti.charts` draws it; "Show previous run (ghost)" turns it off). Its
+faint grey dashed trace (`vti.charts` draws it) and in the 3D scene as a faint rail at the same
+time (`frames.GhostRail`); "Show previous run (ghost)" turns both off. Its
 label names the settings it was solved with: always speed, flat and contact model, then every
 other control that differs from the run now shown ("previous: 36 km/h, 1 mm flat, Hertz,
 foundation ×0.3"), so the label alone says what changed.

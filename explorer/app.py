@@ -38,7 +38,7 @@ from .controls import ControlPanel, ControlValues, scenario_from_controls, scena
 from .cost_limit import check_solve, solve_refusal
 from .exports import caption_lines, csv_bytes, gif_bytes, npz_bytes, png_bytes, replay_html
 from .frames import GhostRail
-from .ghost import ghost_label
+from .ghost import ghost_copy, ghost_label
 from .live_charts import add_force_uplot, status_line
 from .playback import Playback
 from .presenter import PresenterControl, solving_line
@@ -216,7 +216,9 @@ class ExplorerApp:
         label = self.gui_animate.value if self.gui_animate.value in results else next(iter(results))
         prepared = PreparedResult.build(results[label], label, self.scene.mesh)
         shown = self.solved  # the run on screen now becomes this one's ghost, in the charts and the scene
-        previous = None if shown is None else PreviousRun(shown.values, shown.prepared.label, shown.prepared.result)
+        previous = None
+        if shown is not None:
+            previous = PreviousRun(shown.values, shown.prepared.label, ghost_copy(shown.prepared.result))
         if previous is not None:
             prepared.ghost = GhostRail.build(previous.result, self.scene.mesh)
         return Solved(values, results, prepared, time.perf_counter() - start, versus_result, previous)

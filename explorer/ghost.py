@@ -6,9 +6,17 @@ time (`frames.GhostRail`); "Show previous run (ghost)" turns both off. Its
 label names the settings it was solved with: always speed, flat and contact model, then every
 other control that differs from the run now shown ("previous: 36 km/h, 1 mm flat, Hertz,
 foundation ×0.3"), so the label alone says what changed.
+
+Memory: a default Hertz pass is a 158 MB `Result`, 91 MB of it sleeper, ballast and subgrade
+histories the ghost never draws; `ghost_copy` keeps what the ghost draws (times, contact forces,
+rail coordinates in float32), about 35 MB.
 """
 
 from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
 
 from .controls import ROUGHNESS_CHOICES, ROUGHNESS_KEYS, ControlValues
 
@@ -52,3 +60,17 @@ def ghost_label(previous: ControlValues, model_label: str, current: ControlValue
     if previous.n_harmonics != other.n_harmonics:
         parts.append(f"k = {previous.n_harmonics}")
     return "previous: " + ", ".join(parts)
+
+
+def ghost_copy(result):
+    """`result` with only what the ghost draws: the foundation histories emptied (n_t, 0), the rail
+    coordinates in float32 (drawing precision); new arrays, so the full result can be freed."""
+    n_t = len(result.t_s)
+    empty = np.zeros((n_t, 0))
+    return dataclasses.replace(
+        result,
+        rail_coords=np.asarray(result.rail_coords, np.float32),
+        sleeper_m=empty,
+        ballast_m=empty,
+        subgrade_force_N=empty,
+    )

@@ -51,7 +51,9 @@ def test_after_two_solves_the_charts_carry_the_previous_run_until_unticked():
         assert wait_for(lambda: len(ghost_traces(app.gui_shape_plot.figure)) == 1)
         (shape,) = ghost_traces(app.gui_shape_plot.figure)
         assert shape.name == label
-        np.testing.assert_allclose(shape.y, first.rail_deflection(np.asarray(shape.x), 0) * 1e3)
+        np.testing.assert_allclose(shape.y, first.rail_deflection(np.asarray(shape.x), 0) * 1e3, atol=1e-4)
+        kept = app.solved.previous.result  # only what the ghost draws is kept (see ghost.ghost_copy)
+        assert kept.sleeper_m.size == 0 and kept.rail_coords.dtype == np.float32
         # the 3D scene draws the previous run's rail beside the rail, at the same time and exaggeration
         assert wait_for(lambda: app.scene.ghost_rail.visible)
         prepared = app.playback.prepared

@@ -39,6 +39,7 @@ from .cost_limit import check_solve, solve_refusal
 from .exports import caption_lines, csv_bytes, gif_bytes, npz_bytes, png_bytes, replay_html
 from .frames import GhostRail
 from .ghost import ghost_copy, ghost_label
+from .heap import release_freed_memory
 from .live_charts import add_force_uplot, status_line
 from .playback import Playback
 from .presenter import PresenterControl, solving_line
@@ -236,6 +237,7 @@ class ExplorerApp:
         self.gui_legend.content = color_legend_markdown(solved.prepared.color_min_m, solved.prepared.color_max_m)
         self._refresh_charts(solved)
         self._request_rail_shape(0)
+        release_freed_memory()  # the replaced result's arrays (see `heap`)
 
     def _prepare_animated(self, label: str):
         """The chosen model's PreparedResult (animate-worker thread); None if nothing changes."""

@@ -116,3 +116,11 @@ def test_status_reports_the_time_spent_in_compute_alone(monkeypatch):
     assert runner.wait_idle(WAIT_S)
     assert rec.statuses[-1].state == "solved" and rec.statuses[-1].seconds == pytest.approx(2.5, abs=1e-12)
     runner.stop()
+
+
+def test_freed_memory_is_handed_back_where_the_c_library_can():
+    import platform
+
+    from vti.explorer.heap import release_freed_memory
+
+    assert release_freed_memory() is (platform.libc_ver()[0] == "glibc")

@@ -38,6 +38,9 @@ from .client_values import ClientValueGate
 from .controls import ControlPanel, ControlValues, scenario_from_controls, scenarios_from_controls, versus_scenario
 from .cost_limit import check_solve, solve_refusal
 from .exports import caption_lines, csv_bytes, gif_bytes, npz_bytes, png_bytes, replay_html
+from .frames import GhostRail
+from .ghost import ghost_copy, ghost_label
+from .heap import release_freed_memory
 from .live_charts import add_force_uplot, status_line
 from .playback import Playback
 from .presenter import PresenterControl, solving_line
@@ -61,6 +64,16 @@ class Solved:
     prepared: PreparedResult
     seconds: float
     versus: object = None  # the first model on the comparison package (Result), or None
+    previous: PreviousRun | None = None  # the run shown while this one was solved: its ghost
+
+
+@dataclass(frozen=True)
+class PreviousRun:
+    """The run shown before the current one, kept for its ghost: its controls and its animated Result."""
+
+    values: ControlValues
+    label: str  # the model it animated ("Hertz", "Model 1", …)
+    result: object
 
 
 class ExplorerApp:
@@ -83,6 +96,7 @@ class ExplorerApp:
         server.on_client_connect(lambda client: ClientValueGate(client.gui))
         self._lock = threading.Lock()
         self._solved: Solved | None = None
+        self._chart_lock = threading.Lock()  # the force and rail-shape charts are written from three threads
         self._static_cache: dict = {}
         self._basis_key = None
         server.gui.configure_theme(control_width="large", show_share_button=False, brand_color=(38, 92, 160))
@@ -128,6 +142,12 @@ class ExplorerApp:
             gui.add_image(color_bar_image(), label="Colours", format="png")
             self.gui_legend = gui.add_markdown("")
         with tabs.add_tab("Charts", viser.Icon.CHART_LINE):
+            self.gui_ghost = gui.add_checkbox(
+                "Show previous run (ghost)",
+                True,
+                hint="Keep the run before this one to compare: grey and dashed in the force and rail-shape charts, "
+                "a faint bar beside the near rail in the 3D scene.",
+            )
             self.gui_stale = gui.add_markdown("", visible=False)
             self.gui_summary = gui.add_markdown("")
             self.gui_force_plot = gui.add_plotly(go.Figure(), aspect=1.05)
@@ -168,6 +188,7 @@ class ExplorerApp:
         self.panel.on_user_change(self.presenter.report_change)
         self.panel.on_user_change(self._own_settings)
         self.gui_scenario.on_update(self._scenario_chosen)
+        self.gui_ghost.on_update(lambda _: self._show_ghost_choice())
         self._request_solve(initial)  # the default scenario; also warms up the numba kernels
 
     def _request_solve(self, values: ControlValues) -> None:
@@ -202,7 +223,13 @@ class ExplorerApp:
         versus_result = simulate(versus) if versus is not None else None
         label = self.gui_animate.value if self.gui_animate.value in results else next(iter(results))
         prepared = PreparedResult.build(results[label], label, self.scene.mesh)
-        return Solved(values, results, prepared, time.perf_counter() - start, versus_result)
+        shown = self.solved  # the run on screen now becomes this one's ghost, in the charts and the scene
+        previous = None
+        if shown is not None:
+            previous = PreviousRun(shown.values, shown.prepared.label, ghost_copy(shown.prepared.result))
+        if previous is not None:
+            prepared.ghost = GhostRail.build(previous.result, self.scene.mesh)
+        return Solved(values, results, prepared, time.perf_counter() - start, versus_result, previous)
 
     def _publish(self, values: ControlValues, solved: Solved) -> None:
         """Hand the result to playback first (it plays at the next frame), then refresh the charts."""
@@ -217,6 +244,7 @@ class ExplorerApp:
         self.gui_legend.content = color_legend_markdown(solved.prepared.color_min_m, solved.prepared.color_max_m)
         self._refresh_charts(solved)
         self._request_rail_shape(0)
+        release_freed_memory()  # the replaced result's arrays (see `heap`)
 
     def _prepare_animated(self, label: str):
         """The chosen model's PreparedResult (animate-worker thread); None if nothing changes."""
@@ -224,7 +252,9 @@ class ExplorerApp:
             solved = self._solved
         if solved is None or label not in solved.results or solved.prepared.label == label:
             return None
-        return solved, PreparedResult.build(solved.results[label], label, self.scene.mesh)
+        prepared = PreparedResult.build(solved.results[label], label, self.scene.mesh)
+        prepared.ghost = solved.prepared.ghost
+        return solved, prepared
 
     def _show_animated(self, _label: str, built) -> None:
         if built is None:
@@ -240,8 +270,8 @@ class ExplorerApp:
 
     def _refresh_charts(self, solved: Solved) -> None:
         results = solved.results
+        self._show_force_chart()
         builders = (
-            (self.gui_force_plot, lambda: charts.contact_force_figure(results)),
             (self.gui_rail_plot, lambda: charts.rail_under_wheels_figure(results)),
             (self.gui_rotation_plot, lambda: charts.bogie_rotation_figure(results)),
         )
@@ -253,6 +283,28 @@ class ExplorerApp:
         if self._basis_key != rail:
             self.gui_basis_plot.figure = _panel_layout(charts.basis_functions_figure(rail, n_show=6))
             self._basis_key = rail
+
+    # ------------------------------------------------------------------ the previous run's ghost
+    def ghost(self) -> tuple[str, object] | None:
+        """(label, Result) of the previous run for the charts, or None (first solve, or the box unticked)."""
+        solved = self.solved
+        previous = None if solved is None else solved.previous
+        if previous is None or not self.gui_ghost.value:
+            return None
+        return ghost_label(previous.values, previous.label, solved.values), previous.result
+
+    def _show_force_chart(self) -> None:
+        """The contact-force chart of the current result, with the ghost if it is asked for."""
+        with self._chart_lock:  # built from the newest state, so the last writer is never stale
+            solved = self.solved
+            if solved is not None:
+                figure = charts.contact_force_figure(solved.results, ghost=self.ghost())
+                self.gui_force_plot.figure = _panel_layout(figure)
+
+    def _show_ghost_choice(self) -> None:
+        self.playback.set_ghost(self.gui_ghost.value)
+        self._show_force_chart()
+        self._request_rail_shape(self.playback.frame_index())
 
     def _refresh_ground(self, solved: Solved) -> None:
         """The force into the ground under the mid-track sleeper, per 1/3-octave band, for the track's
@@ -329,10 +381,12 @@ class ExplorerApp:
             static = static_solution(result.scenario, x_car, model=result.scenario.run.model)
             self._static_cache[key] = static
         others = {label: other for label, other in solved.results.items() if other is not result}
-        return charts.rail_shape_figure(result, index, static=static, others=others)
+        return charts.rail_shape_figure(result, index, static=static, others=others, ghost=self.ghost())
 
     def _show_rail_shape(self, index, figure) -> None:
-        if figure is not None:
+        if figure is None:
+            return
+        with self._chart_lock:
             self.gui_shape_plot.figure = _panel_layout(figure)
             t = self.solved.prepared.result.t_s
             t_s = float(t[min(max(int(index), 0), len(t) - 1)])  # the time charts' cursors follow the pause

@@ -12,14 +12,21 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass
-from functools import lru_cache
 
 import viser
 
 from vti.model import ParameterError, Scenario, load_preset, preset_names
 from vti.model.errors import require
-from vti.model.packages import apply_package, package_names
-from vti.model.track import Zone
+from vti.model.packages import apply_package
+
+from .track_controls import (
+    NO_PACKAGE,
+    TrackFolder,
+    hanging_sleepers,
+    package_choices,
+    soft_spot_zones,
+    transition_zones,
+)
 
 MODEL_CHOICES = ("Hertz – nonlinear contact", "1 – contact spring", "2 – rigid contact", "1 and 2", "all three")
 MODEL_KEYS = ("hertz", "1", "2", "both", "all")  # ControlValues.model, in the order of MODEL_CHOICES
@@ -60,6 +67,11 @@ class ControlValues:
     versus_package: str = "none"  # a second package to compare what reaches the ground with
     soft_spot_x_m: float = 0.0  # centre of a 6 m soft spot (0: none)
     soft_spot_factor: float = 0.3  # its subgrade stiffness factor
+    transition_x_m: float = 0.0  # start of a transition to the rail's end (0: none)
+    transition_factor: float = 4.0  # its subgrade stiffness factor beyond the ramp
+    transition_ramp_m: float = 6.0  # the ramp over which the factor changes from 1
+    hanging_sleeper_x_m: float = 0.0  # the sleeper nearest this hangs above its ballast (0: none)
+    hanging_gap_mm: float = 1.0  # its gap (0: supported)
 
 
 def models_of(values: ControlValues) -> tuple:
@@ -67,34 +79,6 @@ def models_of(values: ControlValues) -> tuple:
     if values.model not in MODELS_OF_KEY:
         raise ParameterError(f"model = {values.model!r} is invalid: expected one of {', '.join(MODELS_OF_KEY)}")
     return MODELS_OF_KEY[values.model]
-
-
-SOFT_SPOT_LENGTH_M = 6.0
-NO_PACKAGE = "none"
-
-
-@lru_cache(maxsize=1)
-def package_choices() -> tuple[str, ...]:
-    """The packages this version can run (a package needing fields it lacks is left out)."""
-    base = load_preset("converged").scenario
-    usable = []
-    for name in package_names():
-        try:
-            apply_package(base, name)
-        except ParameterError:
-            continue
-        usable.append(name)
-    return tuple(usable)
-
-
-def soft_spot_zones(values: ControlValues) -> tuple:
-    """The soft spot the controls ask for, as a zone (none at x = 0)."""
-    if values.soft_spot_x_m <= 0:
-        return ()
-    half = SOFT_SPOT_LENGTH_M / 2
-    return (
-        Zone(values.soft_spot_x_m - half, values.soft_spot_x_m + half, {"subgrade_factor": values.soft_spot_factor}),
-    )
 
 
 def versus_scenario(values: ControlValues) -> Scenario | None:
@@ -130,7 +114,15 @@ def scenario_from_controls(values: ControlValues, model: int | None = None) -> S
         shear=values.shear_factor,
         foundation=values.foundation_factor,
     )
-    return dataclasses.replace(base, foundation=foundation, zones=soft_spot_zones(values))
+    zones = soft_spot_zones(values) + transition_zones(values, base.rail.length_m)
+    hanging = hanging_sleepers(values)
+    require(
+        not (hanging and foundation.has_under_sleeper_pads),
+        "Hanging sleeper at [m]",
+        values.hanging_sleeper_x_m,
+        f"0 (none) on package {values.package}: a hanging sleeper on under-sleeper pads is not modelled",
+    )
+    return dataclasses.replace(base, foundation=foundation, zones=zones, hanging_sleepers=hanging)
 
 
 def scenarios_from_controls(values: ControlValues) -> dict[str, Scenario]:
@@ -196,35 +188,7 @@ class ControlPanel:
             hint="Hertz: nonlinear contact, the wheel can fly; 1: the paper's contact spring K_w (may pull); "
             "2: rigid contact; several: compare them.",
         )
-        with gui.add_folder("Track", expand_by_default=True):
-            self.gui_package = gui.add_dropdown(
-                "Track package",
-                package_choices(),
-                initial_value=initial.package,
-                hint="Track-support package (assets/packages/, each value with its source).",
-            )
-            self.gui_versus = gui.add_dropdown(
-                "Compare with",
-                (NO_PACKAGE, *package_choices()),
-                initial_value=initial.versus_package,
-                hint="A second package on the same pass: the Ground chart shows both and the insertion loss.",
-            )
-            self.gui_spot_x = gui.add_slider(
-                "Soft spot at [m]",
-                min=0.0,
-                max=80.0,
-                step=1.0,
-                initial_value=initial.soft_spot_x_m,
-                hint=f"Centre of a {SOFT_SPOT_LENGTH_M:g} m stretch of softer subgrade (0: none).",
-            )
-            self.gui_spot_factor = gui.add_slider(
-                "Soft spot subgrade ×",
-                min=0.05,
-                max=1.0,
-                step=0.05,
-                initial_value=initial.soft_spot_factor,
-                hint="Subgrade stiffness factor inside the soft spot.",
-            )
+        self.track = TrackFolder(gui, initial)
         with gui.add_folder("Advanced", expand_by_default=False):
             self.gui_preset = gui.add_dropdown(
                 "Preset",
@@ -283,10 +247,7 @@ class ControlPanel:
             self.gui_ballast,
             self.gui_subgrade,
             self.gui_shear,
-            self.gui_package,
-            self.gui_versus,
-            self.gui_spot_x,
-            self.gui_spot_factor,
+            *self.track.inputs,
         )
         self.gui_reset = gui.add_button("Reset to defaults", icon=viser.Icon.RESTORE)
         self.gui_reset.on_click(lambda _event: self.reset())
@@ -320,10 +281,7 @@ class ControlPanel:
             seed=int(read(self.gui_seed)),
             model=_model_key(read(self.gui_model)),
             n_harmonics=int(read(self.gui_k)),
-            package=read(self.gui_package),
-            versus_package=read(self.gui_versus),
-            soft_spot_x_m=float(read(self.gui_spot_x)),
-            soft_spot_factor=float(read(self.gui_spot_factor)),
+            **self.track.read(read),
         )
 
     def reset(self) -> None:
@@ -346,10 +304,7 @@ class ControlPanel:
             (self.gui_seed, d.seed),
             (self.gui_model, _model_label(d.model)),
             (self.gui_k, d.n_harmonics),
-            (self.gui_package, d.package),
-            (self.gui_versus, d.versus_package),
-            (self.gui_spot_x, d.soft_spot_x_m),
-            (self.gui_spot_factor, d.soft_spot_factor),
+            *self.track.pairs(d),
         ):
             handle.value = value
 

@@ -17,6 +17,7 @@ from viser import _messages
 from .client_values import ClientValueGate, label_of
 from .controls import ControlValues
 from .security import Access, connection_path
+from .track_controls import track_words
 
 RESEND_DISABLED_S = 2.0
 VIEWER_REFUSAL = "only the presenter can change the session (this page watches; your camera is still yours)"
@@ -24,11 +25,12 @@ VIEWER_REFUSAL = "only the presenter can change the session (this page watches; 
 
 def solving_line(values: ControlValues) -> str:
     """What the page says at once after a change, before the solve finishes."""
-    model = {"1": "Model 1", "2": "Model 2"}.get(values.model, "Models 1 and 2")
+    model = {"1": "Model 1", "2": "Model 2", "hertz": "Hertz", "both": "Models 1 and 2"}.get(values.model, "all three")
     flat = f"{values.flat_depth_mm:g} mm flat on wheel {values.flat_wheel}" if values.flat_depth_mm > 0 else "no flat"
+    track = track_words(values)
     return (
         f"**solving:** {values.speed_kmh:g} km/h, {flat}, foundation ×{values.foundation_factor:g}, "
-        f"{model}, k = {values.n_harmonics}, roughness {values.roughness}…"
+        f"{model}, k = {values.n_harmonics}, roughness {values.roughness}{', ' + track if track else ''}…"
     )
 
 

@@ -38,6 +38,7 @@ from .client_values import ClientValueGate
 from .controls import ControlPanel, ControlValues, scenario_from_controls, scenarios_from_controls, versus_scenario
 from .cost_limit import check_solve, solve_refusal
 from .exports import caption_lines, csv_bytes, gif_bytes, npz_bytes, png_bytes, replay_html
+from .legend import track_legend_image
 from .live_charts import add_force_uplot, status_line
 from .playback import Playback
 from .presenter import PresenterControl, solving_line
@@ -126,6 +127,7 @@ class ExplorerApp:
                 hint="Which solved model the 3D scene plays (when several are solved).",
             )
             gui.add_image(color_bar_image(), label="Colours", format="png")
+            gui.add_image(track_legend_image()[..., :3].copy(), label="Track", format="png")
             self.gui_legend = gui.add_markdown("")
         with tabs.add_tab("Charts", viser.Icon.CHART_LINE):
             self.gui_stale = gui.add_markdown("", visible=False)
@@ -214,7 +216,7 @@ class ExplorerApp:
         if solved.prepared.label != self.gui_animate.value and self.gui_animate.value in solved.results:
             self.animate_runner.request(self.gui_animate.value)  # changed during the solve
         self.gui_summary_line.content = status_line(solved.results)
-        self.gui_legend.content = color_legend_markdown(solved.prepared.color_min_m, solved.prepared.color_max_m)
+        self.gui_legend.content = _legend_markdown(solved.prepared)
         self._refresh_charts(solved)
         self._request_rail_shape(0)
 
@@ -235,7 +237,7 @@ class ExplorerApp:
                 return
             self._solved = replace(solved, prepared=prepared)
             self.playback.set_result(prepared, keep_time=True)
-        self.gui_legend.content = color_legend_markdown(prepared.color_min_m, prepared.color_max_m)
+        self.gui_legend.content = _legend_markdown(prepared)
         self._request_rail_shape(self.playback.frame_index())
 
     def _refresh_charts(self, solved: Solved) -> None:
@@ -442,6 +444,11 @@ class ExplorerApp:
         self.animate_runner.stop()
         self.sweep_panel.stop()
         self.playback.stop()
+
+
+def _legend_markdown(prepared: PreparedResult) -> str:
+    marks = bool(prepared.tint_levels.any() or prepared.hanging.indices)
+    return color_legend_markdown(prepared.color_min_m, prepared.color_max_m, track_marks=marks)
 
 
 def _panel_layout(fig: go.Figure) -> go.Figure:

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .scene_geometry import deflection_colors, rail_basis_at, track_compressions, track_layout
+from .track_marks import HangingMarks, subgrade_factors, tint_levels, void_m
 from .track_skins import track_bone_heights
 from .vehicle_geometry import (
     CAR_HEIGHT_M,
@@ -48,6 +49,8 @@ class PreparedResult:
     exaggeration_limit: float
     car_rise_m: float  # largest rise of the car roof over the run, before × exag (keeps labels above it)
     subgrade_max_N: float  # largest force into the subgrade under any sleeper: the top of the strip's scale
+    tint_levels: np.ndarray  # (N,) the ballast tint of each sleeper (track_marks: zones)
+    hanging: HangingMarks  # the hanging sleepers' indices and gaps
 
     @classmethod
     def build(cls, result, label: str, mesh) -> PreparedResult:
@@ -55,13 +58,14 @@ class PreparedResult:
         offsets = vehicle_display_offsets(result)
         q = np.asarray(result.vehicle, float) + offsets
         rise = float(np.max(q[:, 0] + layout.car_length_m / 2 * np.abs(q[:, 1]), initial=0.0))
+        hanging = HangingMarks.of(result)
         return cls(
             result=result,
             label=label,
             phi_stations=rail_basis_at(result, mesh.x_stations_m),
             phi_sleepers=rail_basis_at(result, result.x_sleepers_m),
             offsets=offsets,
-            compressions=track_compressions(result),
+            compressions=track_compressions(result, hanging=hanging),
             color_min_m=float(min(result.rail_under_wheels_m.min(), result.sleeper_m.min())),
             color_max_m=0.0,
             layout=layout,
@@ -69,6 +73,8 @@ class PreparedResult:
             exaggeration_limit=exaggeration_limit(result, layout),
             car_rise_m=max(rise, 0.0),
             subgrade_max_N=float(np.max(np.abs(getattr(result, "subgrade_force_N", 0.0)), initial=1.0)),
+            tint_levels=tint_levels(subgrade_factors(result.scenario, result.x_sleepers_m)),
+            hanging=hanging,
         )
 
     def drawn_exaggeration(self, requested: float) -> float:
@@ -91,6 +97,7 @@ class FrameState:
     label: str
     label_position: tuple
     strip_colors: np.ndarray | None = None  # (N, 3) sRGB when the force strip is shown
+    void_bones: np.ndarray | None = None  # (2,) the hanging void's top (sleeper bottom) and bottom, drawn
 
 
 def exaggeration_text(requested: float, drawn: float) -> str:
@@ -117,6 +124,12 @@ def compute_frame(
         track_layout(0.0),
     )
     bones = {name: np.round(h / BONE_STEP_M) * BONE_STEP_M for name, h in heights.items()}
+    void_bones = None
+    if prepared.hanging.indices:  # the first hanging sleeper's void: exag × its open gap under the sleeper
+        j, gap = prepared.hanging.indices[0], prepared.hanging.gaps_m[0]
+        open_m = e * float(void_m(r.sleeper_m[i, j], r.ballast_m[i, j], gap))
+        top = bones["ballast"][j]
+        void_bones = np.array([top, top - np.round(open_m / BONE_STEP_M) * BONE_STEP_M])
     vehicle = vehicle_frame(r, i, e, prepared.layout, prepared.offsets)
     tops, bottoms = spring_ends(vehicle, prepared.layout)
     # spring bones: each end's displacement from its rest place, in the frame that moves with the car
@@ -144,6 +157,7 @@ def compute_frame(
         strip_colors=strip_colors(r.subgrade_force_N[i], prepared.subgrade_max_N)
         if strip and hasattr(r, "subgrade_force_N")
         else None,
+        void_bones=void_bones,
     )
 
 

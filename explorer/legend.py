@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
+from .track_marks import FULL_TINT_FACTOR, VOID_COLOR, factor_color
 from .vehicle_geometry import FORCE_RATIO_STOPS, PULL_COLOR, force_ratio_colors
 
 _BACKGROUND = (255, 255, 255, 235)
@@ -46,6 +47,31 @@ def force_legend_image(width_px: int = 720, height_px: int = 150) -> np.ndarray:
         draw.line([x, bar_top + bar_h, x, bar_top + bar_h + 8], fill=_INK, width=2)
         w = draw.textlength(label, font=tick_font)
         draw.text((min(max(x - w / 2, 2), width_px - w - 2), bar_top + bar_h + 10), label, fill=_INK, font=tick_font)
+    return np.asarray(image)
+
+
+def track_legend_image(width_px: int = 720, height_px: int = 190) -> np.ndarray:
+    """RGBA image: the ballast tint (subgrade stiffness × in a zone, log scale) and the hanging sleeper's void."""
+    image = Image.new("RGBA", (width_px, height_px), _BACKGROUND)
+    draw = ImageDraw.Draw(image)
+    margin, bar_top, bar_h = 24, 52, 30
+    draw.text((margin, 10), "Track bed tint: subgrade stiffness × in a zone", fill=_INK, font=_font(26))
+    x0, x1 = margin, width_px - margin
+    top = np.log(FULL_TINT_FACTOR)
+    for i in range(x1 - x0):
+        factor = float(np.exp(-top + 2 * top * (i + 0.5) / (x1 - x0)))
+        draw.line([x0 + i, bar_top, x0 + i, bar_top + bar_h], fill=factor_color(factor))
+    tick_font = _font(22)
+    f = FULL_TINT_FACTOR
+    ticks = ((1 / f, f"≤ {1 / f:g} softer"), (1 / 2, "0.5"), (1.0, "1 package"), (2.0, "2"), (f, f"≥ {f:g} stiffer"))
+    for factor, label in ticks:
+        x = x0 + (x1 - x0) * (np.log(factor) + top) / (2 * top)
+        draw.line([x, bar_top + bar_h, x, bar_top + bar_h + 8], fill=_INK, width=2)
+        w = draw.textlength(label, font=tick_font)
+        draw.text((min(max(x - w / 2, 2), width_px - w - 2), bar_top + bar_h + 10), label, fill=_INK, font=tick_font)
+    row = bar_top + bar_h + 48
+    draw.rectangle([margin, row, margin + 70, row + 30], fill=VOID_COLOR)
+    draw.text((margin + 84, row + 2), "void under a hanging sleeper (× exaggeration)", fill=_INK, font=tick_font)
     return np.asarray(image)
 
 

@@ -15,14 +15,16 @@ import numpy as np
 import viser
 
 from .frames import BONE_STEP_M, FrameState, PreparedResult, compute_frame
-from .legend import force_legend_image
+from .legend import force_legend_image, track_legend_image
 from .scene_geometry import (
     GAUGE_HALF_M,
+    SLEEPER_DIMS_M,
     rail_mesh,
     to_instance_colors,
     track_layout,
 )
-from .skinning import arrow_skin, box, coil_springs, move_bones
+from .skinning import arrow_skin, box, coil_springs, move_bones, stretched_boxes, vertical_bones
+from .track_marks import TRACK_COLORS, VOID_COLOR, tint_color
 from .track_skins import TrackSkins
 from .vehicle_geometry import (
     BOGIE_DIMS_M,
@@ -42,6 +44,10 @@ SUN_INTENSITY = 0.35
 _X_AXIS_TO_Y = (np.cos(np.pi / 4), np.sin(np.pi / 4), 0.0, 0.0)  # cylinder axis z → −y
 _FACE_MINUS_Y = (np.cos(np.pi / 4), -np.sin(np.pi / 4), 0.0, 0.0)  # image plane upright, facing −y
 WHEEL_Y_M = (-GAUGE_HALF_M - 0.03, GAUGE_HALF_M + 0.03)
+ZONE_BED_DIMS_M = (0.16, 5.4)  # the tinted bed under a zone's ballast: height, width (1 m beyond the subgrade)
+# the void marker under a hanging sleeper: a little wider than the sleeper and than the ballast below it,
+# so that it shows from every side where the drawn ballast layer would otherwise fill the void
+VOID_MARKER_DIMS_M = (SLEEPER_DIMS_M[0] + 0.04, 2.96)
 
 
 class TrackScene:
@@ -64,7 +70,12 @@ class TrackScene:
         self._length = scenario.rail.length_m
         self.skins: TrackSkins | None = None
         self._track_key = None
+        self.label_frame = scene.add_frame("/labels", show_axes=False)
+        # what the ballast tint and the magenta void mean, beside the force legend (shown with zones or voids)
+        self.track_legend = self._label_image("/labels/track_legend", track_legend_image(), 3.6, 0.55, x_m=4.25)
+        self.track_legend.visible = False
         self._build_track(n_sleepers, scenario.foundation.sleeper_spacing_m)
+        self._build_void_marker()
         self.ground = scene.add_box(
             "/ground",
             dimensions=(self._length + 160, 160.0, 0.04),
@@ -90,7 +101,6 @@ class TrackScene:
             )
             for w in range(1, 5)
         ]
-        self.label_frame = scene.add_frame("/labels", show_axes=False)
         self.label = scene.add_label(
             "/labels/exaggeration", "vertical displacements ×200", position=(0.0, -1.6, 1.1), anchor="bottom-center"
         )
@@ -108,7 +118,6 @@ class TrackScene:
             return
         x_sleepers = (np.arange(n) + 0.5) * spacing_m
         self.skins = TrackSkins.build(self.mesh, x_sleepers, spacing_m, track_layout(0.0))
-        colors = {"rails": (165, 170, 180), "sleepers": (150, 140, 128), "ballast": (110, 102, 90)}
         self.track_handles = {}
         for name, skin in self.skins.items():
             self.track_handles[name] = self.server.scene.add_mesh_skinned(
@@ -118,7 +127,7 @@ class TrackScene:
                 bone_wxyzs=np.tile([1.0, 0.0, 0.0, 0.0], (skin.n_bones, 1)),
                 bone_positions=skin.rest_positions,
                 skin_weights=skin.weights,
-                color=colors[name],
+                color=TRACK_COLORS[name],
                 flat_shading=name != "rails",
                 cast_shadow=False,
                 receive_shadow=False,
@@ -136,9 +145,46 @@ class TrackScene:
             receive_shadow=False,
             visible=False,
         )
+        # zones: a bed under the ballast tinted sleeper by sleeper (recoloured per solve, never rebuilt: viser's
+        # page fails when a skinned mesh is removed and another added, so the track meshes stay as they are)
+        bed_h, bed_w = ZONE_BED_DIMS_M
+        bed_v, bed_f = box(spacing_m, bed_w, bed_h)
+        self.zone_bed = self.server.scene.add_batched_meshes_simple(
+            "/track/zone_bed",
+            bed_v,
+            bed_f,
+            np.tile([1.0, 0.0, 0.0, 0.0], (n, 1)),
+            np.column_stack([x_sleepers, np.zeros(n), np.zeros(n)]),
+            batched_colors=to_instance_colors(TRACK_COLORS["ballast"]),
+            lod="off",
+            flat_shading=True,
+            cast_shadow=False,
+            receive_shadow=False,
+            visible=False,
+        )
         self._strip_x = x_sleepers
         self._track_key = key
         self._applied = {name: np.zeros(skin.n_bones) for name, skin in self.skins.items()}
+
+    def _build_void_marker(self) -> None:
+        """The magenta void under a hanging sleeper: a box whose top follows the sleeper's bottom (bone 0) and
+        whose bottom the ballast top under it (bone 1); placed along x per result, hidden while shut."""
+        rest = vertical_bones(np.zeros(2))
+        skin = stretched_boxes([0.0], [0.0], VOID_MARKER_DIMS_M, 0.0, 0.0, [1], [0], rest)
+        self.void_marker = self.server.scene.add_mesh_skinned(
+            "/track/hanging_void",
+            skin.vertices,
+            skin.faces,
+            bone_wxyzs=np.tile([1.0, 0.0, 0.0, 0.0], (2, 1)),
+            bone_positions=rest,
+            skin_weights=skin.weights,
+            color=VOID_COLOR,
+            flat_shading=True,
+            cast_shadow=False,
+            receive_shadow=False,
+            visible=False,
+        )
+        self._void_applied = np.zeros(2)
 
     def _build_vehicle(self, layout: VehicleLayout) -> None:
         scene = self.server.scene
@@ -219,8 +265,9 @@ class TrackScene:
         image = caption_image(lines)
         self._label_image("/labels/caption", image, width_m=6.0, height_m=1.9)
 
-    def _label_image(self, name: str, image, width_m: float, height_m: float):
-        """An RGB image facing the −y viewer above the label frame, `width_m` wide, at z = `height_m`."""
+    def _label_image(self, name: str, image, width_m: float, height_m: float, x_m: float = 0.0):
+        """An RGB image facing the −y viewer above the label frame, `width_m` wide, at z = `height_m`
+        (and `x_m` along the track)."""
         return self.server.scene.add_image(
             name,
             image[..., :3].copy(),
@@ -228,7 +275,7 @@ class TrackScene:
             render_height=width_m * image.shape[0] / image.shape[1],
             format="png",
             wxyz=_FACE_MINUS_Y,
-            position=(0.0, -1.6, height_m),
+            position=(x_m, -1.6, height_m),
             cast_shadow=False,
             receive_shadow=False,
         )
@@ -240,7 +287,22 @@ class TrackScene:
         scenario = result.scenario
         self._build_track(len(result.x_sleepers_m), scenario.foundation.sleeper_spacing_m)
         self.show_flat(prepared, exaggeration)
+        self.show_track_marks(prepared)
         self._last = {}
+
+    def show_track_marks(self, prepared: PreparedResult) -> None:
+        """Tint the zones' bed, place the void marker at the hanging sleeper and show the track legend."""
+        levels, hanging = prepared.tint_levels, prepared.hanging.indices
+        with self.server.atomic():
+            if levels.any():
+                colors = np.array([tint_color(level) for level in levels])
+                self.zone_bed.batched_colors = to_instance_colors(colors)
+            self.zone_bed.visible = bool(levels.any())
+            if hanging:
+                x = float(prepared.result.x_sleepers_m[hanging[0]])
+                self.void_marker.position = (x, 0.0, track_layout(0.0).sleeper_top_z - SLEEPER_DIMS_M[2])
+            self.void_marker.visible = False  # until a frame finds the void open
+            self.track_legend.visible = bool(levels.any() or hanging)
 
     def show_flat(self, prepared: PreparedResult, exaggeration: float) -> None:
         """The flat as a bright patch, its depth exaggerated like the displacements (capped at R/5)."""
@@ -278,8 +340,21 @@ class TrackScene:
             move_bones(self.springs, moved, state.spring_bones[moved])
             self._springs_applied[moved] = state.spring_bones[moved]
             self.springs.position = (state.vehicle.x_car_m, 0.0, 0.0)
+            if state.void_bones is not None:
+                moved = np.flatnonzero(np.abs(state.void_bones - self._void_applied) > 0.25 * BONE_STEP_M)
+                move_bones(self.void_marker, moved, [(0.0, 0.0, state.void_bones[k]) for k in moved])
+                self._void_applied[moved] = state.void_bones[moved]
+            void_open = state.void_bones is not None and state.void_bones[0] > state.void_bones[1]
+            if self._last.get("void") != void_open:
+                self.void_marker.visible = void_open
+                self._last["void"] = void_open
             if self._last.get("ground") != state.ground_z:
                 self.ground.position = (self._length / 2, 0.0, state.ground_z - 0.02)
+                bed_z = state.ground_z + ZONE_BED_DIMS_M[0] / 2 - 0.01
+                x = self._strip_x
+                self.zone_bed.batched_positions = np.column_stack([x, np.zeros(len(x)), np.full(len(x), bed_z)]).astype(
+                    np.float32
+                )
                 x = self._strip_x
                 self.force_strip.batched_positions = np.column_stack(
                     [x, np.full(len(x), STRIP_Y_M), np.full(len(x), state.ground_z + 0.012)]

@@ -151,8 +151,12 @@ class TrackLayout:
         return self.block_center_z - BLOCK_DIMS_M[2] / 2 - self.subgrade_gap_m
 
 
-def track_compressions(result, n_samples: int = 80) -> tuple[float, float, float]:
-    """Largest pad, ballast and subgrade compressions [m] over a sample of the run (+15 % margin)."""
+def track_compressions(result, n_samples: int = 80, hanging=None) -> tuple[float, float, float]:
+    """Largest pad, ballast and subgrade compressions [m] over a sample of the run (+15 % margin).
+
+    Under a hanging sleeper (`hanging`: `track_marks.HangingMarks`) the ballast's drawn layer also holds
+    the gap, so its compression counts with the gap, over every time step (the gap closes briefly).
+    """
     n_t = len(result.t_s)
     idx = np.unique(
         np.concatenate(
@@ -167,6 +171,10 @@ def track_compressions(result, n_samples: int = 80) -> tuple[float, float, float
     sleeper, block = result.sleeper_m[idx], result.ballast_m[idx]
     pad = float(np.max(sleeper - rail, initial=0.0))
     ballast = float(np.max(block - sleeper, initial=0.0))
+    if hanging is not None and hanging.indices:
+        j, gaps = list(hanging.indices), np.asarray(hanging.gaps_m, float)
+        closing = result.ballast_m[:, j] - result.sleeper_m[:, j]
+        ballast = max(ballast, float(np.max(np.maximum(closing, gaps[None, :]))))
     subgrade = float(np.max(-block, initial=0.0))
     return tuple(1.15 * c for c in (pad, ballast, subgrade))
 
@@ -237,13 +245,21 @@ def color_bar_image(width: int = 720, height: int = 150) -> np.ndarray:
     return force_legend_image(width, height)[..., :3].copy()
 
 
-def color_legend_markdown(vmin_m: float = 0.0, vmax_m: float = 0.0) -> str:
-    """What the colours mean, under the colour bar (the deflection range is given for the scale bar)."""
+def color_legend_markdown(vmin_m: float = 0.0, vmax_m: float = 0.0, track_marks: bool = False) -> str:
+    """What the colours mean, under the colour bar (the deflection range is given for the scale bar;
+    `track_marks`: the track has zones or a hanging sleeper, whose tint and void are explained)."""
     text = (
         "Wheels and force arrows are coloured by the contact force relative to the static wheel load: "
         "red = the wheel pulls on the rail (contact loss in reality), pale = unloaded, blue = static, "
         "orange → yellow = 1.5× to 2× static and more (the flash at an impact)."
     )
+    if track_marks:
+        text += (
+            " The bed under the ballast is tinted where a soft spot or a transition changes the subgrade"
+            " stiffness (sand: softer, blue: stiffer, graded over a ramp; the Track legend). Magenta under a"
+            " hanging sleeper is its void, drawn × the exaggeration: it closes while a wheel presses the"
+            " sleeper onto its ballast."
+        )
     if vmin_m < vmax_m:
         text += f" Deepest rail or sleeper deflection in this run: {1000 * vmin_m:.2f} mm (drawn × the exaggeration)."
     text += (

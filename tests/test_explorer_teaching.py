@@ -69,3 +69,16 @@ def test_track_section_sets_the_package_and_a_soft_spot_and_the_ground_chart_com
         traces = app.gui_ground_plot.figure.data
         assert [t.name for t in traces] == ["ballasted", "soft-pads"]
         assert any(abs(a - b) > 0.1 for a, b in zip(traces[0].y, traces[1].y))
+
+
+def test_the_hanging_sleeper_and_mat_scenarios_set_up_what_they_explain():
+    from vti.explorer.controls import versus_scenario
+
+    scenarios = named_scenarios()
+    hanging = scenario_from_controls(scenarios["Hanging sleeper"].values)
+    assert [(h.x_m, h.gap_mm) for h in hanging.hanging_sleepers] == [(45.0, 1.0)] and hanging.flat.depth_m == 0
+    assert "magenta" in scenarios["Hanging sleeper"].explanation
+    mat = scenarios["Under-ballast mat vs plain ballast"].values
+    assert (mat.package, mat.versus_package) == ("ballasted", "ubm")
+    assert versus_scenario(mat).foundation.has_under_ballast_mat
+    assert not scenario_from_controls(mat).foundation.has_under_ballast_mat

@@ -17,6 +17,7 @@ from viser import _messages
 from .client_values import ClientValueGate, label_of
 from .controls import MODEL_LABELS, MODELS_OF_KEY, ControlValues
 from .security import Access, connection_path
+from .track_controls import track_words
 
 RESEND_DISABLED_S = 2.0
 VIEWER_REFUSAL = "only the presenter can change the session (this page watches; your camera is still yours)"
@@ -27,9 +28,10 @@ def solving_line(values: ControlValues) -> str:
     labels = [MODEL_LABELS[m] for m in MODELS_OF_KEY.get(values.model, ())] or [str(values.model)]
     model = labels[0] if len(labels) == 1 else ", ".join(labels[:-1]) + " and " + labels[-1]
     flat = f"{values.flat_depth_mm:g} mm flat on wheel {values.flat_wheel}" if values.flat_depth_mm > 0 else "no flat"
+    track = track_words(values)
     return (
         f"**solving:** {values.speed_kmh:g} km/h, {flat}, foundation ×{values.foundation_factor:g}, "
-        f"{model}, k = {values.n_harmonics}, roughness {values.roughness}…"
+        f"{model}, k = {values.n_harmonics}, roughness {values.roughness}{', ' + track if track else ''}…"
     )
 
 

@@ -35,8 +35,8 @@ SOFT_MAT = Zone(20.0, 23.0, {"under_ballast_mat_factor": 0.3, "under_sleeper_pad
         ("paper", 89.4, 0.6, (TRANSITION,), TWISTED, {}),
         ("paper", 90.0, 0.6, MIRRORED_SPOTS, MIRROR, {}),
         ("converged", 90.0, 0.6, (), MIRROR, {}),
-        ("paper", 89.4, 0.6, (), MIRROR, USP),
-        ("paper", 90.0, 0.6, (SOFT_MAT,), TWISTED, {**USP, **UBM}),
+        pytest.param("paper", 89.4, 0.6, (), MIRROR, USP, marks=pytest.mark.slow),
+        pytest.param("paper", 90.0, 0.6, (SOFT_MAT,), TWISTED, {**USP, **UBM}, marks=pytest.mark.slow),
     ],
     ids=[
         "symmetric-track", "symmetric-track-odd-N", "asymmetric-layout", "soft-spot", "transition-odd-N",

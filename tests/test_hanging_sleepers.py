@@ -15,7 +15,9 @@ def _front_wheel_x_m(scenario) -> float:
     return float(static_solution(scenario).x_wheels_m.max())
 
 
-@pytest.mark.parametrize("model", [1, 2, "hertz"])
+@pytest.mark.parametrize(
+    "model", [1, pytest.param(2, marks=pytest.mark.slow), pytest.param("hertz", marks=pytest.mark.slow)]
+)
 def test_hanging_supports_on_the_fast_route_equal_an_active_set_on_dense_matrices(model):
     """Two hanging sleepers under the front bogie's path (gaps 1 and 0.5 mm) open and close during
     the run; the stepper solves their supports with the contact forces in each step, the dense

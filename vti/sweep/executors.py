@@ -39,10 +39,21 @@ def open_executor(workers: int, dask: str | None = None, processes: bool = True)
     except ImportError:
         raise ParameterError("--dask is invalid: expected the sweep extra, pip install 'vti-explorer[sweep]'") from None
     if dask == "local":
+        import dask as dask_config
+
         network = {"host": "127.0.0.1", "scheduler_port": 0} if processes else {}  # threads talk in-process
-        cluster = LocalCluster(
-            n_workers=workers, threads_per_worker=1, processes=processes, dashboard_address=None, **network
-        )
+        # Dask's workers start with MALLOC_TRIM_THRESHOLD_=65536: glibc then returns every freed block
+        # above 64 kB to the system, and each run's result arrays come back as fresh pages to fault in
+        # (the runs took 30 % longer than in local processes); and their statistical profiler samples
+        # their threads every 10 ms, CPU taken from the runs for profiles nothing here reads
+        environ = dict(dask_config.config.get("distributed.nanny.pre-spawn-environ", {}))
+        environ.pop("MALLOC_TRIM_THRESHOLD_", None)
+        with dask_config.config.set(
+            {"distributed.worker.profile.enabled": False, "distributed.nanny.pre-spawn-environ": environ}
+        ):
+            cluster = LocalCluster(
+                n_workers=workers, threads_per_worker=1, processes=processes, dashboard_address=None, **network
+            )
         description = f"a Dask LocalCluster of {workers} workers"
     else:
         cluster = None

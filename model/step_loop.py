@@ -9,7 +9,8 @@ its structure exploited (stepping.py builds the operators):
 
 with μ the contact forces, Ψ the wheel probes [φ, φ', φ''](x_w) and b'_z the rail's right-hand side
 with the foundation condensed in. D is constant and eliminated once, leaving an n_w × n_w system
-in μ per step: solved directly for a linear law, by Newton's method for Hertz. The foundation's
+in μ per step: solved directly for a linear law, by Newton's method for Hertz. Hanging sleepers'
+supports (hanging.py) join μ as unknowns with their unilateral law (SupportOps). The foundation's
 part is two solves of its chain, as two half chains (foundation_step.py). The state is carried
 as Newmark predictors (u, v̂, â): see step_kernels.advance. The loop returns after `stop` or at
 the first step whose state is not finite or beyond `blowup_m` (status DIVERGED), or whose

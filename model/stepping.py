@@ -264,9 +264,7 @@ def support_operators(
     """The hanging sleepers' supports (step_loop.SupportOps) from the factorized chain S_ff (physical
     order) and the condensed rail's H."""
     hanging, n, n_z = system.hanging, system.n_sleepers, system.n_rail
-    d = np.zeros((hanging.n, 2 * n))
-    d[np.arange(hanging.n), hanging.index] = 1.0
-    d[np.arange(hanging.n), n + hanging.index] = -1.0
+    d = system.hanging_vectors[:, system.foundation]  # the unit pairs on [sleepers, blocks]
     W = chain_solve_rows(chain, d) if hanging.n else np.zeros((0, 2 * n))
     props = system.sleeper_props
     kp_eff = props.pad_stiffness_N_m + (2.0 / dt_s) * props.pad_damping_N_s_m

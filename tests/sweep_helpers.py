@@ -1,6 +1,7 @@
 """Shared pieces of the sweep tests: a quick 20-scenario sweep of the paper preset and table comparisons."""
 
 from vti.cli import build_parser
+from vti.sweep import engine
 
 WALL_COLUMNS = ("wall_time_s", "scenario_wall_time_s")
 
@@ -33,3 +34,17 @@ def without_wall_times(rows):
 
 def table_rows(table):
     return [{k: v for k, v in row.items() if k not in WALL_COLUMNS} for row in table.to_pylist()]
+
+
+class CountingRuns:
+    """Counts the scenarios run and raises KeyboardInterrupt (as Ctrl-C would) at run number `stop_at`."""
+
+    def __init__(self, monkeypatch, stop_at=None):
+        self.count, self.stop_at, self.real = 0, stop_at, engine.run_task
+        monkeypatch.setattr(engine, "run_task", self)
+
+    def __call__(self, task):
+        self.count += 1
+        if self.count == self.stop_at:
+            raise KeyboardInterrupt
+        return self.real(task)

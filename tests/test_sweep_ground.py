@@ -6,7 +6,7 @@ import json
 import pyarrow.csv as pa_csv
 import pyarrow.parquet as pq
 import pytest
-from sweep_helpers import QUICK, sweep_args, table_rows, without_wall_times
+from sweep_helpers import QUICK, CountingRuns, sweep_args, table_rows, without_wall_times
 
 from vti.cli import main
 from vti.model import bands
@@ -96,20 +96,6 @@ def test_local_processes_give_the_serial_ground_levels_in_another_order():
     assert without_wall_times(rows) == without_wall_times(serial)
 
 
-class InterruptAt:
-    """Raises KeyboardInterrupt (as Ctrl-C would) at run number `stop_at`; counts the runs."""
-
-    def __init__(self, monkeypatch, stop_at=None):
-        self.count, self.stop_at, self.real = 0, stop_at, engine.run_task
-        monkeypatch.setattr(engine, "run_task", self)
-
-    def __call__(self, task):
-        self.count += 1
-        if self.count == self.stop_at:
-            raise KeyboardInterrupt
-        return self.real(task)
-
-
 @pytest.mark.parametrize("suffix", [".csv", ".parquet"])
 def test_resume_keeps_the_ground_columns_and_refuses_a_change_of_ground(tmp_path, monkeypatch, capsys, suffix):
     def sweep(out, *extra):
@@ -118,14 +104,14 @@ def test_resume_keeps_the_ground_columns_and_refuses_a_change_of_ground(tmp_path
     reference = tmp_path / f"reference{suffix}"
     assert sweep(reference, "--ground") == 0
     out = tmp_path / f"interrupted{suffix}"
-    InterruptAt(monkeypatch, stop_at=9)
+    CountingRuns(monkeypatch, stop_at=9)
     assert sweep(out, "--ground") == 130
     monkeypatch.undo()
     capsys.readouterr()
     assert sweep(out, "--resume") == 2  # the rows so far have the levels: the rest must too
     err = capsys.readouterr().err.strip()
     assert err.startswith("vti: error: --ground = absent is invalid: expected --ground") and "\n" not in err
-    resumed = InterruptAt(monkeypatch)
+    resumed = CountingRuns(monkeypatch)
     assert sweep(out, "--resume", "--ground") == 0
     assert 0 < resumed.count < 20
     assert table_rows(_read(out)) == table_rows(_read(reference))

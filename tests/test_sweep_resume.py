@@ -4,7 +4,7 @@ with the table an uninterrupted sweep writes (CSV appended line by line, parquet
 import pyarrow.csv as pa_csv
 import pyarrow.parquet as pq
 import pytest
-from sweep_helpers import QUICK, table_rows
+from sweep_helpers import QUICK, CountingRuns, table_rows
 
 from vti.cli import main
 from vti.sweep import engine
@@ -16,20 +16,6 @@ def _read(path):
 
 def _sweep(out, *extra):
     return main(["sweep", *QUICK, "--workers", "1", "--batch-s", "0.012", "--out", str(out), *extra])
-
-
-class CountingRuns:
-    """Counts the scenarios run and raises KeyboardInterrupt (as Ctrl-C would) at run number `stop_at`."""
-
-    def __init__(self, monkeypatch, stop_at=None):
-        self.count, self.stop_at, self.real = 0, stop_at, engine.run_task
-        monkeypatch.setattr(engine, "run_task", self)
-
-    def __call__(self, task):
-        self.count += 1
-        if self.count == self.stop_at:
-            raise KeyboardInterrupt
-        return self.real(task)
 
 
 @pytest.mark.parametrize("suffix", [".csv", ".parquet"])

@@ -202,6 +202,15 @@ def rail_profile(roughness: Roughness, rail_length_m: float) -> RailProfile | No
 # ---- What the solver calls -------------------------------------------------------------------
 
 
+def _flat_loss(flat: WheelFlat, radius_m: float, s_m, rolling: bool):
+    return (rolling_drop if rolling else flat_radial_loss)(s_m, flat, radius_m)
+
+
+def flat_drop_m(flat: WheelFlat, radius_m: float, speed_m_s: float, t_s, rolling: bool = False) -> np.ndarray:
+    """The flat's drop at its wheel at times `t_s` (0 where the flat is not under it)."""
+    return _flat_loss(flat, radius_m, speed_m_s * np.asarray(t_s, dtype=float), rolling)[0]
+
+
 def wheel_irregularities(
     flat: WheelFlat,
     profile: RailProfile | None,
@@ -230,8 +239,7 @@ def wheel_irregularities(
         r, r_dot, r_ddot = (np.zeros_like(x) for _ in range(3))
     else:
         r, r_dot, r_ddot = profile(x), v * profile(x, 1), v**2 * profile(x, 2)
-    loss = rolling_drop if rolling else flat_radial_loss
-    d, d_1, d_2 = loss(v * t, flat, radius_m)
+    d, d_1, d_2 = _flat_loss(flat, radius_m, v * t, rolling)
     wheel = flat.wheel - 1
     r[:, wheel] -= d
     r_dot[:, wheel] -= v * d_1

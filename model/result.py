@@ -210,7 +210,9 @@ class Result:
         ``sleeper_displacement_min_m`` is the signed, most downward one). ``contact_loss_time_s``
         is the total time in flight (any wheel with P < 0), null when no wheel loses contact. With
         hanging sleepers, ``hanging_support_force_peak_N`` and ``hanging_gap_closed_fraction`` give
-        each one's largest support force and the share of the run its gap was closed.
+        each one's largest support force and the share of the run its gap was closed. ``dt_s`` is
+        the record's (and the fine) step; a two-rate run (step_schedule.py) also gives the long step
+        it takes away from the flat, ``coarse_dt_s`` (null otherwise), and ``time_steps_taken``.
         """
         loss = self.contact_loss_intervals()
         run, flat, roughness = self.scenario.run, self.scenario.flat, self.scenario.roughness
@@ -241,6 +243,8 @@ class Result:
             "contact_loss_intervals": loss,
             "steps": int(self.steps),
             "dt_s": float(self.dt_s),
+            "coarse_dt_s": self.info.get("coarse_dt_s"),
+            "time_steps_taken": int(self.info.get("time_steps_taken", self.steps)),
             "estimated_error": self.info.get("estimated_error") or a_priori_error(self),
             "wall_time_s": float(self.wall_time_s),
         }

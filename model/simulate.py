@@ -13,15 +13,16 @@ from . import contact
 from . import foundation as fnd
 from .contact_laws import contact_law
 from .errors import DivergenceError, ParameterError
-from .irregularity import rail_profile, wheel_irregularities
+from .irregularity import flat_drop_m, rail_profile, wheel_irregularities
 from .parameters import Scenario
 from .result import Result
 from .static import static_solution
 from .step_kernels import to_predictors
 from .step_loop import DIVERGED, NO_CONTACT_CONVERGENCE, OK, Excitation, LoopState, Record, advance_steps
+from .step_schedule import Segment, convert_predictors, step_schedule
 from .stepping import Stepper, build_stepper
 from .system import System, build_system, check_fits_in_memory
-from .timestep import checked_time_step
+from .timestep import checked_time_step, contact_period_s
 from .vehicle import WHEELS, wheel_positions
 
 PROGRESS_CHUNKS = 100  # a run with a progress callback reports about this many times
@@ -107,20 +108,61 @@ def _loop_state(system: System, stepper: Stepper, u, v, a, mu0) -> LoopState:
     )
 
 
-def _march(stepper: Stepper, excitation: Excitation, state: LoopState, record: Record, n_steps: int, progress):
-    """Run the compiled loop over all steps: in one call, or in chunks that report `progress`."""
+def _march(
+    steppers: dict,
+    plan,
+    system: System,
+    excitation: Excitation,
+    state: LoopState,
+    record: Record,
+    n_steps: int,
+    progress,
+):
+    """Run the compiled loop over the plan's segments (step_schedule.Segment), converting the state's
+    predictors where the step changes; each in one call, or in chunks that report `progress`."""
     chunk = n_steps if progress is None else max(1, -(-n_steps // PROGRESS_CHUNKS))
-    done = 0
-    while done < n_steps:
-        stop = min(n_steps, done + chunk)
-        last, status = advance_steps(done, stop, stepper.rail, stepper.foundation, stepper.vehicle, stepper.contact,
-                                     stepper.supports, excitation, state, record, BLOWUP_RAIL_M)  # fmt: skip
-        if progress is not None:
-            progress(last, n_steps)
-        if status != OK:
-            return last, status
-        done = stop
+    stride_now = plan[0].stride
+    for segment in plan:
+        stepper = steppers[segment.stride]
+        if segment.stride != stride_now:
+            _change_step(system, steppers[stride_now], stepper, state)
+            stride_now = segment.stride
+        done = segment.start
+        while done < segment.stop:
+            stop = min(segment.stop, done + max(segment.stride, chunk // segment.stride * segment.stride))
+            last, status = advance_steps(done, stop, segment.stride, stepper.rail, stepper.foundation, stepper.vehicle,
+                                         stepper.contact, stepper.supports, excitation, state, record,
+                                         BLOWUP_RAIL_M)  # fmt: skip
+            if progress is not None:
+                progress(last, n_steps)
+            if status != OK:
+                return last, status
+            done = stop
     return n_steps, OK
+
+
+def _change_step(system: System, old: Stepper, new: Stepper, state: LoopState) -> None:
+    """The loop state from `old`'s step to `new`'s (same u, v, a), in place; the two may order the
+    rail coordinates differently (stepping.split_by_symmetry decides per step)."""
+    convert_predictors(
+        [(state.u_z, state.vh_z, state.ah_z), (state.u_f, state.vh_f, state.ah_f), (state.u_p, state.vh_p, state.ah_p),
+         (state.u_s, state.vh_s, state.ah_s)], old.dt_s, new.dt_s)  # fmt: skip
+    for x in (state.u_z, state.vh_z, state.ah_z):
+        natural = np.empty_like(x)
+        natural[old.rail.order] = x
+        x[...] = natural[new.rail.order]
+    u_natural = np.empty_like(state.u_z)
+    u_natural[new.rail.order] = state.u_z
+    rail_at_sleepers = new.layout.to_layout(system.sleeper_basis @ u_natural).reshape(-1)
+    state.ys_vh[...] += (2 / new.dt_s - 2 / old.dt_s) * rail_at_sleepers
+
+
+def _contact_lost_on_long_steps(plan, contact_force_N: np.ndarray) -> bool:
+    """Whether a wheel's contact force reached 0 (or below) on a row that a long step reached."""
+    for segment in plan:
+        if segment.stride > 1 and (contact_force_N[segment.start + 1 : segment.stop + 1] <= 0).any():
+            return True
+    return False
 
 
 def integrate(
@@ -158,7 +200,14 @@ def integrate(
     else:
         u, v, a = (np.array(s, dtype=float) for s in state0)
         static_force = np.full(n_w, np.nan)
-    stepper = build_stepper(system, dt, law)
+    automatic = dt_s is None and run.dt_s is None
+    flat_active = flat_drop_m(scenario.flat, scenario.vehicle.wheel_radius_m, run.speed_m_s, t,
+                              scenario.flat.rolling_for(model)) > 0  # fmt: skip
+    plan = (
+        step_schedule(scenario, dt, flat_active, contact_period_s(scenario)) if automatic else [Segment(0, n_steps, 1)]
+    )
+    steppers = {stride: build_stepper(system, stride * dt, law) for stride in sorted({seg.stride for seg in plan})}
+    stepper = steppers[plan[0].stride]
     nz, n_sl = system.n_rail, system.n_sleepers
     rows = stepper.vehicle_rows
     support0 = static.support_force_N if state0 is None else np.zeros(system.hanging.n)
@@ -184,7 +233,11 @@ def integrate(
         x_wheels0=x_w[0].copy(), speed=float(run.speed_m_s), dt=float(dt),
         r=np.ascontiguousarray(r), rd=np.ascontiguousarray(rd), rdd=np.ascontiguousarray(rdd),
     )  # fmt: skip
-    last, status = _march(stepper, excitation, state, record, n_steps, progress)
+    last, status = _march(steppers, plan, system, excitation, state, record, n_steps, progress)
+    steps_taken = sum((seg.stop - seg.start) // seg.stride for seg in plan)
+    if status == OK and _contact_lost_on_long_steps(plan, record.mu):
+        # a flight the flat's windows did not foresee (step_schedule.py): its landing needs the fine step
+        return integrate(scenario, system, dt_s=dt, state0=state0, progress=progress)
     if status == NO_CONTACT_CONVERGENCE:
         raise DivergenceError(
             f"the integration diverged at t = {t[last + 1]:.4g} s (step {last + 1} of {n_steps}, dt = {dt:.3g} s): "
@@ -218,6 +271,7 @@ def integrate(
         dt_s=dt,
         steps=n_steps,
         wall_time_s=time.perf_counter() - wall0,
+        info={} if len(steppers) == 1 else {"time_steps_taken": steps_taken, "coarse_dt_s": max(steppers) * dt},
     )
 
 

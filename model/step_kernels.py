@@ -198,6 +198,16 @@ def solve_small(A, b, x):
 
 
 @kernel
+def fill_rows(rows, i0, i1):
+    """Rows i0+1..i1−1 of `rows` linearly between rows i0 and i1 (a long step's record)."""
+    span = i1 - i0
+    for i in range(i0 + 1, i1):
+        w = (i - i0) / span
+        for j in range(rows.shape[1]):
+            rows[i, j] = (1.0 - w) * rows[i0, j] + w * rows[i1, j]
+
+
+@kernel
 def advance(u_new, u, vh, ah, c4):
     """Average-acceleration update in predictor form, in place: with v̂ = (2/dt) u + v and
     â = (4/dt²) u + (4/dt) v + a (what the next step's right-hand side needs), the rule

@@ -32,7 +32,17 @@ from .foundation_step import (
     layer_loads,
     record_foundation,
 )
-from .step_kernels import advance, columns_times, matvec, probes, row_dots, rows_dot_add, solve_small, symmetric_times
+from .step_kernels import (
+    advance,
+    columns_times,
+    fill_rows,
+    matvec,
+    probes,
+    row_dots,
+    rows_dot_add,
+    solve_small,
+    symmetric_times,
+)
 
 OK, DIVERGED, NO_CONTACT_CONVERGENCE = 0, 1, 2
 
@@ -179,13 +189,16 @@ def _solve_contacts(contact, n_w, small, rhs, mu, work, jac, step_out):
 
 
 @kernel
-def advance_steps(start, stop, rail, fnd, veh, contact, sup, excitation, state, record, blowup_m):
-    """March steps start..stop−1 → start+1..stop; returns (last step done, status)."""
+def advance_steps(start, stop, stride, rail, fnd, veh, contact, sup, excitation, state, record, blowup_m):
+    """March from record row `start` to row `stop` in steps of `stride` rows (stop − start a multiple
+    of it; the operators are built for dt = stride · excitation.dt), filling the rows a long step
+    passes over by linear interpolation (`fill_rows`); returns (last row done, status)."""
     nz = state.u_z.shape[0]
     h = state.u_f.shape[1] // 2
     n_w = excitation.x_wheels0.shape[0]
     ns = state.u_s.shape[0]
-    dt, speed = excitation.dt, excitation.speed
+    dt_row, speed = excitation.dt, excitation.speed
+    dt = stride * dt_row
     ac, c4 = 2.0 / dt, 4.0 / dt
     kv_sw, cv_sw, cv_ws, k_r, c_ww, m_w, f_w = contact.coupling
     D_inv, D_inv_G, D_inv_E, BD_inv, BD_inv_G, BD_inv_E, n_E = veh.elimination
@@ -233,8 +246,8 @@ def advance_steps(start, stop, rail, fnd, veh, contact, sup, excitation, state, 
     b_s, cvs, q_s, new_s = np.zeros(ns), np.zeros(ns), np.zeros(ns), np.zeros(ns)
     small, rhs, m0 = np.zeros((n_mu, n_mu)), np.zeros(n_mu), np.zeros(n_w)
     work, jac, delta = np.zeros(n_mu), np.zeros((n_mu, n_mu)), np.zeros(n_mu)
-    for step in range(start + 1, stop + 1):
-        t = step * dt
+    for step in range(start + stride, stop + 1, stride):
+        t = step * dt_row
         # ---------------- condensed foundation and the rail's right-hand side b'_z
         if n_layers > 0:
             layer_loads(
@@ -344,7 +357,7 @@ def advance_steps(start, stop, rail, fnd, veh, contact, sup, excitation, state, 
             for j in range(n_mu):
                 small[i, j] = -ke * BY[s_, 1 + j] + (ke * sup.C[s_, j - n_w] if j >= n_w else 0.0)
         if _solve_contacts(contact, n_w, small, rhs, state.mu, work, jac, delta) < 0:
-            return step - 1, NO_CONTACT_CONVERGENCE
+            return step - stride, NO_CONTACT_CONVERGENCE
         mu = state.mu
         for a_ in range(ns):
             acc = q_s[a_]
@@ -395,6 +408,9 @@ def advance_steps(start, stop, rail, fnd, veh, contact, sup, excitation, state, 
             ok = ok and abs(under) < blowup_m and abs(mu[w]) < 1e300
         for s_ in range(n_h):
             record.support[step, s_] = mu[n_w + s_]
+        if stride > 1:
+            for rows in (record.z, record.f, record.s, record.mu, record.under, record.support):
+                fill_rows(rows, step - stride, step)
         if not ok:
             return step, DIVERGED
     return stop, OK

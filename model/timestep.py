@@ -39,14 +39,16 @@ def contact_mode_stiffness_N_m(scenario: Scenario) -> float:
     return v.contact_stiffness_N_m
 
 
+def contact_period_s(scenario: Scenario) -> float:
+    """The period of the wheel bouncing on its contact (`contact_mode_stiffness_N_m`)."""
+    return 2 * math.pi * math.sqrt(scenario.vehicle.wheel_mass_kg / contact_mode_stiffness_N_m(scenario))
+
+
 def _limits(scenario: Scenario) -> dict[str, tuple[float, float]]:
     """{what: (time it takes [s], automatic steps over it)} for each time scale that must be resolved."""
     run, v, f = scenario.run, scenario.vehicle, scenario.foundation
     speed = run.speed_m_s
-    contact_stiffness = contact_mode_stiffness_N_m(scenario)
-    scales = {
-        "contact mode period": (2 * math.pi * math.sqrt(v.wheel_mass_kg / contact_stiffness), STEPS_PER_CONTACT_PERIOD)
-    }
+    scales = {"contact mode period": (contact_period_s(scenario), STEPS_PER_CONTACT_PERIOD)}
     if speed > 0:
         scales["sleeper bay passage (l_s / V)"] = (f.sleeper_spacing_m / speed, STEPS_PER_BAY)
         if scenario.flat.depth_m > 0:
@@ -64,6 +66,16 @@ def _limits(scenario: Scenario) -> dict[str, tuple[float, float]]:
 def automatic_time_step(scenario: Scenario) -> float:
     """The largest step that resolves every time scale of `scenario` with its automatic step count."""
     return min([MAX_DT_S] + [duration / n for duration, n in _limits(scenario).values()])
+
+
+def coarse_time_step(scenario: Scenario) -> float:
+    """The step away from a flat's passages (step_schedule.py): the automatic rule without the flat
+    and, for a stiff contact on a smooth rail, without the contact mode, which only an impact excites."""
+    limits = _limits(scenario)
+    limits.pop("wheel-flat passage (L_f / V)", None)
+    if contact_law(scenario.run.model).code == HERTZ and scenario.roughness.profile == "none":
+        limits.pop("contact mode period")
+    return min([MAX_DT_S] + [duration / n for duration, n in limits.values()])
 
 
 def checked_time_step(scenario: Scenario) -> float:

@@ -48,10 +48,12 @@ def test_hanging_supports_on_the_fast_route_equal_an_active_set_on_dense_matrice
 @pytest.mark.parametrize("model", [1, "hertz"])
 def test_a_zero_gap_is_the_supported_track(model):
     """With no gap and the support in compression throughout, the unilateral support is the
-    supported track's ballast element: the same forces to rounding."""
+    supported track's ballast element: the same forces to rounding (on the same steps: a run with a
+    hanging sleeper takes the fine step throughout, step_schedule.py)."""
     base = preset("paper", {"run.model": model, "run.travel_m": 6.0, "run.speed_kmh": 60})
     s = dataclasses.replace(base, hanging_sleepers=(HangingSleeper(_front_wheel_x_m(base) + 3.0, 0.0),))
-    hanging, supported = simulate(s), simulate(base)
+    hanging = simulate(s)
+    supported = simulate(base.with_overrides({"run.dt_s": hanging.dt_s}))
     assert np.all(hanging.hanging_support_force_N > 0)
     assert np.abs(hanging.contact_force_N - supported.contact_force_N).max() <= 1e-9 * supported.contact_force_N.max()
     assert np.abs(hanging.sleeper_m - supported.sleeper_m).max() <= 1e-9 * np.abs(supported.sleeper_m).max()

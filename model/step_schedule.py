@@ -1,0 +1,101 @@
+"""Where a run takes its fine steps: two-rate average acceleration.
+
+A stiff contact (Hertz) needs steps of a small fraction of its contact period, but only while a
+flat passes under its wheel and the impact rings down; between impacts the track's slower scales
+set the step. With a flat and an automatic step, the run takes the fine step dt over a window
+around every passage of the flat and m·dt elsewhere. The record stays on the fine grid: the rows
+a long step passes over are interpolated linearly, so every output keeps one uniform time base.
+At each change of step the state (u, v, a) carries over exactly (`convert_predictors`): only the
+predictor forms depend on the step.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from .parameters import Scenario
+from .step_kernels import from_predictors, to_predictors
+from .timestep import coarse_time_step
+
+LEAD_COARSE_STEPS = 2  # fine steps start this many long steps before the flat reaches the contact
+RING_CONTACT_PERIODS = 10  # ... and go on this many periods of the contact mode after it has passed
+MIN_STRIDE = 2  # a long step shorter than this many fine ones is not worth a second stepper
+
+
+class Segment(NamedTuple):
+    start: int  # record row
+    stop: int
+    stride: int  # record rows per step
+
+
+def fine_rows(flat_active: np.ndarray, lead_rows: int, ring_rows: int) -> np.ndarray:
+    """Rows that take fine steps: where the flat is under its wheel (`flat_active`, one per row),
+    widened by `lead_rows` before and `ring_rows` after each passage, and the first `ring_rows`
+    (the start from static equilibrium at speed rings too)."""
+    n = flat_active.shape[0]
+    rows = np.flatnonzero(flat_active)
+    fine = np.zeros(n, dtype=bool)
+    fine[: ring_rows + 1] = True
+    if rows.size == 0:
+        return fine
+    breaks = np.flatnonzero(np.diff(rows) > 1)
+    starts = np.concatenate([[rows[0]], rows[breaks + 1]])
+    stops = np.concatenate([rows[breaks], [rows[-1]]])
+    for a, b in zip(starts, stops):
+        fine[max(0, a - lead_rows) : min(n, b + ring_rows + 1)] = True
+    return fine
+
+
+def segments(fine: np.ndarray, stride: int) -> list[Segment]:
+    """The run's [start, stop) row spans and their stride: steps ending on a fine row are fine, the
+    rest long ones; a span of long steps that is not a whole number of them gives its remainder
+    to the fine steps after it."""
+    n_steps = fine.shape[0] - 1
+    out: list[Segment] = []
+    row = 0
+    while row < n_steps:
+        if fine[row + 1] or stride == 1:
+            stop = row + 1
+            while stop < n_steps and (fine[stop + 1] or stride == 1):
+                stop += 1
+            out.append(Segment(row, stop, 1))
+        else:
+            stop = row + 1
+            while stop < n_steps and not fine[stop + 1]:
+                stop += 1
+            long_stop = row + (stop - row) // stride * stride
+            if long_stop > row:
+                out.append(Segment(row, long_stop, stride))
+            if long_stop < stop:
+                out.append(Segment(long_stop, stop, 1))
+        row = stop
+    merged: list[Segment] = []
+    for seg in out:
+        if merged and merged[-1].stride == seg.stride:
+            merged[-1] = Segment(merged[-1].start, seg.stop, seg.stride)
+        else:
+            merged.append(seg)
+    return merged
+
+
+def step_schedule(scenario: Scenario, dt_s: float, flat_active: np.ndarray, contact_period_s: float) -> list[Segment]:
+    """The segments of a run with record step `dt_s` (automatic): long steps of the coarse rule
+    away from the flat's passages, when they are at least MIN_STRIDE fine ones. A hanging sleeper's
+    support closes under every passing wheel, an impact no window foresees: such a run is all fine."""
+    n_steps = flat_active.shape[0] - 1
+    stride = int(math.floor(coarse_time_step(scenario) / dt_s + 1e-9))
+    if stride < MIN_STRIDE or not flat_active.any() or scenario.hanging_sleepers:
+        return [Segment(0, n_steps, 1)]
+    lead = LEAD_COARSE_STEPS * stride
+    ring = int(math.ceil(RING_CONTACT_PERIODS * contact_period_s / dt_s))
+    return segments(fine_rows(flat_active, lead, ring), stride)
+
+
+def convert_predictors(triples, dt_from: float, dt_to: float) -> None:
+    """Carry (u, v̂, â) arrays from steps of dt_from to steps of dt_to, in place (same u, v, a)."""
+    for u, vh, ah in triples:
+        v, a = from_predictors(u, vh, ah, dt_from)
+        vh[...], ah[...] = to_predictors(u, v, a, dt_to)

@@ -1,0 +1,104 @@
+"""Two-rate stepping (step_schedule.py): the plan covers the run, a change of step keeps the state,
+and a two-rate run agrees with the same run on the fine step throughout."""
+
+import dataclasses
+import importlib
+
+import numpy as np
+import pytest
+
+from vti.model import build_system, preset, simulate
+from vti.model import step_kernels as sk
+from vti.model import step_schedule as ss
+from vti.model.contact_laws import contact_law
+from vti.model.stepping import build_stepper
+from vti.model.track import Zone
+
+simulate_module = importlib.import_module("vti.model.simulate")
+
+RNG = np.random.default_rng(11)
+
+
+def hertz_pass(**overrides):
+    base = {"flat.depth_mm": 1.0, "run.model": "hertz", "run.speed_kmh": 36.0, "run.travel_m": 8.0}
+    return preset("paper", {**base, **overrides})
+
+
+@pytest.mark.parametrize("stride", [1, 3, 12])
+def test_plan_covers_the_run_and_steps_finely_wherever_asked(stride):
+    n = 1000
+    active = np.zeros(n + 1, dtype=bool)
+    active[[200, 201, 202, 640, 641, 999]] = True
+    fine = ss.fine_rows(active, lead_rows=5, ring_rows=30)
+    plan = ss.segments(fine, stride)
+    assert plan[0].start == 0 and plan[-1].stop == n
+    for a, b in zip(plan, plan[1:]):
+        assert a.stop == b.start and a.stride != b.stride
+    for seg in plan:
+        assert (seg.stop - seg.start) % seg.stride == 0
+        if seg.stride > 1:  # a long step never ends on a row that asked for fine steps
+            assert not fine[seg.start + 1 : seg.stop + 1].any()
+    assert fine[:31].all() and fine[195:233].all() and not fine[300]
+
+
+def test_fill_rows_is_linear_between_its_end_rows():
+    rows = RNG.standard_normal((9, 4))
+    expected = rows.copy()
+    w = np.arange(1, 8)[:, None] / 8
+    expected[1:8] = (1 - w) * rows[0] + w * rows[8]
+    sk.fill_rows(rows, 0, 8)
+    assert np.allclose(rows, expected, rtol=0, atol=1e-15)
+
+
+@pytest.mark.parametrize("zones", [(), (Zone(4.0, 9.0, {"subgrade_factor": 0.3}),)], ids=["uniform", "zones"])
+def test_change_of_step_keeps_displacement_velocity_and_acceleration(zones):
+    """The converted state equals the state built directly for the new step from the same (u, v, a),
+    also when the two steps order the rail coordinates differently."""
+    scenario = dataclasses.replace(hertz_pass(), zones=zones)
+    system = build_system(scenario)
+    law = contact_law("hertz")
+    fine, coarse = build_stepper(system, 1.6e-4, law), build_stepper(system, 12 * 1.6e-4, law)
+    u, v, a = RNG.standard_normal((3, system.n_dofs))
+    converted = simulate_module._loop_state(system, fine, u, v, a, np.zeros(4))
+    simulate_module._change_step(system, fine, coarse, converted)
+    direct = simulate_module._loop_state(system, coarse, u, v, a, np.zeros(4))
+    for name in direct._fields:
+        x, y = getattr(converted, name), getattr(direct, name)
+        assert x.shape == y.shape, name
+        assert y.size == 0 or np.allclose(x, y, rtol=1e-9, atol=1e-9 * max(1.0, np.abs(y).max())), name
+
+
+@pytest.mark.parametrize("speed_kmh", [36.0, 120.0])
+def test_two_rate_run_agrees_with_the_fine_step_throughout(speed_kmh):
+    """Peak and minimum contact force within 0.2 % of the static load of the run on the fine step
+    everywhere (the accuracy budget is 0.5 %), the whole force history within 1 %."""
+    scenario = hertz_pass(**{"run.speed_kmh": speed_kmh})
+    two_rate = simulate(scenario)
+    assert two_rate.info["coarse_dt_s"] >= 2 * two_rate.dt_s
+    assert two_rate.info["time_steps_taken"] < 0.7 * two_rate.steps
+    fine = simulate(scenario.with_overrides({"run.dt_s": two_rate.dt_s}))
+    assert "coarse_dt_s" not in fine.info and fine.steps == two_rate.steps
+    static = float(np.mean(two_rate.static_contact_force_N))
+    f, f_ref = two_rate.contact_force_N, fine.contact_force_N
+    assert abs(f.max() - f_ref.max()) / static < 2e-3
+    assert abs(f.min() - f_ref.min()) / static < 2e-3
+    assert np.abs(f - f_ref).max() / static < 1e-2
+
+
+def test_a_flight_outside_the_windows_makes_the_run_fine_throughout(monkeypatch):
+    """Windows too short for the flight: the landing falls on long steps, so the run is redone on
+    the fine step and equals the fine run."""
+    monkeypatch.setattr(ss, "RING_CONTACT_PERIODS", 0.0)
+    scenario = hertz_pass(**{"run.speed_kmh": 100.0, "flat.depth_mm": 2.0})
+    result = simulate(scenario)
+    fine = simulate(scenario.with_overrides({"run.dt_s": result.dt_s}))
+    assert "coarse_dt_s" not in result.info
+    assert np.array_equal(result.contact_force_N, fine.contact_force_N)
+    assert (result.contact_force_N == 0).any()
+
+
+def test_single_rate_where_the_coarse_rule_gains_nothing():
+    """Model 1's soft contact sets nearly the same step with or without the flat: one rate, as before."""
+    result = simulate(hertz_pass(**{"run.model": 1}))
+    assert "coarse_dt_s" not in result.info
+    assert result.summary()["coarse_dt_s"] is None and result.summary()["time_steps_taken"] == result.steps

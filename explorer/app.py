@@ -239,6 +239,7 @@ class ExplorerApp:
             self.playback.set_result(solved.prepared)
             self._solved = solved
             self._static_cache.clear()
+        self.playback.hold(False)  # the new result plays now, while the charts below are rebuilt
         self.gui_animate.visible = len(solved.results) > 1
         if solved.prepared.label != self.gui_animate.value and self.gui_animate.value in solved.results:
             self.animate_runner.request(self.gui_animate.value)  # changed during the solve

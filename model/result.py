@@ -86,6 +86,10 @@ def _scenario_and_info(path, data) -> tuple[Scenario, dict]:
         raise ResultFileError(f"{problem} (its parameters do not describe a scenario: {exc})") from None
 
 
+_SCAN_STRIDE = 16
+_SCAN_MARGIN = 0.03
+
+
 @dataclass
 class Result:
     """Histories of one run, time along axis 0.
@@ -192,15 +196,28 @@ class Result:
         return float(total)
 
     def rail_displacement_min_m(self, n_points_per_bay: int = 4) -> float:
-        """Most downward rail displacement anywhere along the rail over the run."""
+        """Most downward rail displacement anywhere along the rail over the run (on a grid of
+        `n_points_per_bay` points per sleeper bay, and under the wheels).
+
+        The whole grid at every row is a large product, so it is evaluated at every
+        `_SCAN_STRIDE`-th row and, row by row, wherever the rail under a wheel or a scanned row comes
+        within `_SCAN_MARGIN` of the lowest value found: the rows that can hold the minimum."""
         rail = self.scenario.rail
         n_x = int(rail.length_m / self.scenario.foundation.sleeper_spacing_m * n_points_per_bay) + 1
-        x = np.linspace(0.0, rail.length_m, n_x)
-        phi = rail_basis(x, rail.length_m, rail.n_harmonics)
-        lowest = np.inf
-        for chunk in np.array_split(np.arange(len(self.t_s)), max(1, len(self.t_s) // 2000)):
-            lowest = min(lowest, float((self.rail_coords[chunk] @ phi.T).min()))
-        return min(lowest, float(self.rail_under_wheels_m.min()))
+        phi = rail_basis(np.linspace(0.0, rail.length_m, n_x), rail.length_m, rail.n_harmonics)
+        under = self.rail_under_wheels_m.min(axis=1) if self.rail_under_wheels_m.size else np.zeros(len(self.t_s))
+        scanned = np.arange(0, len(self.t_s), _SCAN_STRIDE)
+        low_scanned = (self.rail_coords[scanned] @ phi.T).min(axis=1)
+        lowest = min(float(low_scanned.min(initial=np.inf)), float(under.min(initial=np.inf)))
+        near = lowest - _SCAN_MARGIN * min(lowest, 0.0)  # within the margin above the lowest (lowest < 0)
+        rows = set(np.flatnonzero(under <= near).tolist())
+        for i in scanned[low_scanned <= near]:
+            rows.update(range(max(0, i - _SCAN_STRIDE + 1), min(len(self.t_s), i + _SCAN_STRIDE)))
+        rows = np.array(sorted(rows), dtype=int)
+        for chunk in np.array_split(rows, max(1, len(rows) // 2000)):
+            if chunk.size:
+                lowest = min(lowest, float((self.rail_coords[chunk] @ phi.T).min()))
+        return lowest
 
     def summary(self) -> dict:
         """Peak and minimum contact force per wheel, extremes, contact loss and timing (SI units).

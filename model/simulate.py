@@ -181,6 +181,8 @@ def integrate(
     n_steps = max(1, int(np.ceil(run.duration_s / dt - 1e-9)))
     dt = run.duration_s / n_steps
     check_fits_in_memory(scenario, n_steps)
+    report = progress or (lambda done, total: None)
+    report(0, n_steps)  # each stage of the set-up is a report too: a caller may stop the run at any of them
     t = np.arange(n_steps + 1) * dt
     x_w = wheel_positions(scenario.vehicle, run.start_position_m + run.speed_m_s * t)
     profile = rail_profile(scenario.roughness, scenario.rail.length_m)
@@ -189,6 +191,7 @@ def integrate(
     )
     n_w = x_w.shape[1]
     if state0 is None:
+        report(0, n_steps)
         static, u, v, a = initial_state(system, scenario, r[0], rd[0], model, rdd[0])
         static_force = static.contact_force_N
         sag = float(np.abs(static.rail_under_wheels_m).max())
@@ -206,6 +209,7 @@ def integrate(
     plan = (
         step_schedule(scenario, dt, flat_active, contact_period_s(scenario)) if automatic else [Segment(0, n_steps, 1)]
     )
+    report(0, n_steps)
     steppers = {stride: build_stepper(system, stride * dt, law) for stride in sorted({seg.stride for seg in plan})}
     stepper = steppers[plan[0].stride]
     nz, n_sl = system.n_rail, system.n_sleepers

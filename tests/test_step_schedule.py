@@ -102,3 +102,18 @@ def test_single_rate_where_the_coarse_rule_gains_nothing():
     result = simulate(hertz_pass(**{"run.model": 1}))
     assert "coarse_dt_s" not in result.info
     assert result.summary()["coarse_dt_s"] is None and result.summary()["time_steps_taken"] == result.steps
+
+
+@pytest.mark.parametrize("zones", [(), (Zone(30.0, 34.0, {"subgrade_factor": 0.1}),)], ids=["uniform", "soft spot"])
+def test_most_downward_rail_displacement_equals_the_whole_grid_at_every_row(zones):
+    """Result.rail_displacement_min_m scans a subset of rows: it must find the minimum of all of them."""
+    from vti.model.rail_basis import rail_basis
+
+    scenario = preset(
+        "converged", {"run.model": "hertz", "flat.depth_mm": 2.0, "run.speed_kmh": 60.0, "run.travel_m": 10.0}
+    )
+    result = simulate(dataclasses.replace(scenario, zones=zones))
+    rail = scenario.rail
+    x = np.linspace(0.0, rail.length_m, int(rail.length_m / scenario.foundation.sleeper_spacing_m * 4) + 1)
+    everywhere = (result.rail_coords @ rail_basis(x, rail.length_m, rail.n_harmonics).T).min()
+    assert result.rail_displacement_min_m() == min(everywhere, result.rail_under_wheels_m.min())

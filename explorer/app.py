@@ -53,6 +53,7 @@ from .security import Access, install_access
 from .sweep_panel import SweepPanel
 
 OWN_SETTINGS = "your own settings"
+CHART_POINTS = 2000  # samples per run in a time-history chart (peaks kept): a panel is ~800 px wide
 ANIMATE_CHOICES = ("Hertz", "Model 1", "Model 2")  # the keys of `scenarios_from_controls`
 
 
@@ -275,8 +276,8 @@ class ExplorerApp:
         results = solved.results
         self._show_force_chart()
         builders = (
-            (self.gui_rail_plot, lambda: charts.rail_under_wheels_figure(results)),
-            (self.gui_rotation_plot, lambda: charts.bogie_rotation_figure(results)),
+            (self.gui_rail_plot, lambda: charts.rail_under_wheels_figure(results, max_points=CHART_POINTS)),
+            (self.gui_rotation_plot, lambda: charts.bogie_rotation_figure(results, max_points=CHART_POINTS)),
         )
         for handle, build in builders:  # a failure here reaches the page via the runner's status
             handle.figure = _panel_layout(build())
@@ -301,7 +302,7 @@ class ExplorerApp:
         with self._chart_lock:  # built from the newest state, so the last writer is never stale
             solved = self.solved
             if solved is not None:
-                figure = charts.contact_force_figure(solved.results, ghost=self.ghost())
+                figure = charts.contact_force_figure(solved.results, ghost=self.ghost(), max_points=CHART_POINTS)
                 self.gui_force_plot.figure = _panel_layout(figure)
 
     def _show_ghost_choice(self) -> None:

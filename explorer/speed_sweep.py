@@ -6,7 +6,9 @@ after each point to `show`, which the app passes on to viser's event loop (a `Fr
 state wins, and nothing is pushed to viser from this thread). The sweep never delays a solve: it starts
 only after a result is published, and `cancel()` (the app calls it as soon as a change arrives, before
 that change's solve) or a newer request supersedes it; the run in progress then stops at its next
-progress report (a hundredth of the run) and nothing more of the old sweep is shown.
+progress report (a hundredth of the run, or the next stage of its set-up) and nothing more of the old
+sweep is shown. The app has it wait `start_delay_s` of quiet before it starts, so that a quick series
+of changes goes to the solves alone.
 
 Cost: the same rule as the solve (`cost_limit`), per point and in total: a speed whose estimated run
 exceeds `MAX_POINT_SECONDS`, or that would take the sweep above `MAX_SWEEP_SECONDS`, is left out and
@@ -89,8 +91,10 @@ class SpeedSweep:
         compute: Callable[..., SpeedPoint] = run_speed_point,
         speeds_kmh=SPEEDS_KMH,
         travel_m: float = TRAVEL_M,
+        start_delay_s: float = 0.0,
     ):
         self._show, self._compute = show, compute
+        self.start_delay_s = float(start_delay_s)
         self.speeds_kmh, self.travel_m = tuple(float(v) for v in speeds_kmh), float(travel_m)
         self._cond = threading.Condition()
         self._generation = 0
@@ -172,6 +176,9 @@ class SpeedSweep:
             self._emit(SweepView(**{**last.__dict__, "generation": generation, "state": "superseded"}))
 
     def _sweep(self, generation: int, scenario, label: str, static_N) -> None:
+        with self._cond:  # quiet first: a lecturer moving a slider again gets the cores to the solve
+            if self._cond.wait_for(lambda: self._generation != generation or self._stopped, self.start_delay_s):
+                return
         view = SweepView(generation, label, self.speeds_kmh, self.travel_m, static_N)
         self._emit(view)
         points, skipped, spent = [], {}, 0.0

@@ -136,3 +136,24 @@ def test_a_ghost_is_grey_and_dashed_under_the_runs_and_left_out_after_its_run_en
     late = charts.rail_shape_figure(r, len(r.t_s) - 1, ghost=shorter)
     assert shorter[0] not in [t.name for t in late.data]  # no shape after the ghost's run ended
     assert shorter[0] in [t.name for t in charts.rail_shape_figure(r, 0, ghost=shorter).data]
+
+
+def test_thinned_histories_keep_every_peak_and_trough():
+    """envelope_samples: at most about max_points rows, in time order, the ends and each bucket's
+    extremes of every column kept, so the drawn line has the whole history's peaks and troughs."""
+    from vti.charts import envelope_samples
+
+    rng = np.random.default_rng(3)
+    y = np.cumsum(rng.standard_normal((25303, 4)), axis=0)
+    y[12345, 2] = 1e3  # a one-sample impact
+    rows = envelope_samples(len(y), y, 2000)
+    assert len(rows) <= 2000 + 2 and np.all(np.diff(rows) > 0) and rows[0] == 0 and rows[-1] == len(y) - 1
+    assert 12345 in rows
+    assert np.array_equal(y[rows].max(axis=0), y.max(axis=0)) and np.array_equal(y[rows].min(axis=0), y.min(axis=0))
+    per_bucket = -(-2 * len(y) * 4 // 2000)
+    for start in range(0, len(y), per_bucket * 37):  # a sample of buckets: each keeps its own extremes
+        bucket = y[start : start + per_bucket]
+        kept = y[rows[(rows >= start) & (rows < start + per_bucket)]]
+        assert np.array_equal(kept.max(axis=0), bucket.max(axis=0))
+        assert np.array_equal(kept.min(axis=0), bucket.min(axis=0))
+    assert np.array_equal(envelope_samples(500, y[:500], 2000), np.arange(500))

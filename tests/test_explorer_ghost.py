@@ -45,8 +45,10 @@ def test_after_two_solves_the_charts_carry_the_previous_run_until_unticked():
         label = "previous: 36 km/h, 1 mm flat, Model 1"
         force = ghost_traces(app.gui_force_plot.figure)
         assert [t.name for t in force] == [label] * 4 and [t.showlegend for t in force] == [True] + [False] * 3
-        np.testing.assert_allclose(force[2].y, first.contact_force_N[:, 2] / 1e3)
-        np.testing.assert_allclose(force[2].x, first.t_s)
+        rows = np.searchsorted(first.t_s, force[2].x)  # the chart draws a peak-keeping subset of the rows
+        np.testing.assert_allclose(force[2].x, first.t_s[rows])
+        np.testing.assert_allclose(force[2].y, first.contact_force_N[rows, 2] / 1e3)
+        assert np.isclose(max(force[2].y), first.contact_force_N[:, 2].max() / 1e3)
         assert force[0].line.dash == "dash" and force[0].line.color == charts.GHOST_LINE["color"]
         assert wait_for(lambda: len(ghost_traces(app.gui_shape_plot.figure)) == 1)
         (shape,) = ghost_traces(app.gui_shape_plot.figure)

@@ -80,15 +80,38 @@ def compact_layout(fig: go.Figure) -> go.Figure:
     )
 
 
-def _lines_per_wheel(fig: go.Figure, results: dict, history: str, scale: float) -> go.Figure:
-    """One line per wheel per run: `getattr(result, history)[:, w] * scale` against t_s."""
+def envelope_samples(n: int, y: np.ndarray, max_points: int | None) -> np.ndarray:
+    """Indices of at most about `max_points` samples of the n rows of `y` (n, m) that keep every
+    bucket's lowest and highest value of every column, in time order: a line drawn through them has
+    the same peaks and troughs as the whole history (all rows when `max_points` is None or ≥ n)."""
+    if max_points is None or n <= max_points:
+        return np.arange(n)
+    y = np.asarray(y).reshape(n, -1)
+    per_bucket = max(1, -(-2 * n * y.shape[1] // max_points))
+    starts = np.arange(0, n, per_bucket)
+    keep = [np.array([0, n - 1])]
+    for reduce in (np.minimum, np.maximum):
+        for column in y.T:
+            extreme = reduce.reduceat(column, starts)
+            index = np.flatnonzero(column == np.repeat(extreme, np.diff(np.append(starts, n))))
+            bucket = np.searchsorted(starts, index, side="right") - 1
+            keep.append(index[np.unique(bucket, return_index=True)[1]])
+    return np.unique(np.concatenate(keep))
+
+
+def _lines_per_wheel(
+    fig: go.Figure, results: dict, history: str, scale: float, max_points: int | None = None
+) -> go.Figure:
+    """One line per wheel per run: `getattr(result, history)[:, w] * scale` against t_s (at most about
+    `max_points` samples per run, peaks kept: `envelope_samples`)."""
     for run_index, (label, result) in enumerate(results.items()):
         data = getattr(result, history)
+        rows = envelope_samples(len(result.t_s), data, max_points)
         for w in range(4):
             fig.add_trace(
                 go.Scatter(
-                    x=result.t_s,
-                    y=data[:, w] * scale,
+                    x=result.t_s[rows],
+                    y=data[rows, w] * scale,
                     mode="lines",
                     name=f"{label} · w{w + 1}",
                     legendgroup=label,
@@ -98,17 +121,18 @@ def _lines_per_wheel(fig: go.Figure, results: dict, history: str, scale: float) 
     return fig
 
 
-def _ghost_per_wheel(fig: go.Figure, ghost, history: str, scale: float) -> go.Figure:
+def _ghost_per_wheel(fig: go.Figure, ghost, history: str, scale: float, max_points: int | None = None) -> go.Figure:
     """The ghost run's four wheels, grey and dashed, behind everything else; one legend entry."""
     if ghost is None:
         return fig
     label, result = ghost
     data = getattr(result, history)
+    rows = envelope_samples(len(result.t_s), data, max_points)
     for w in range(4):
         fig.add_trace(
             go.Scatter(
-                x=result.t_s,
-                y=data[:, w] * scale,
+                x=result.t_s[rows],
+                y=data[rows, w] * scale,
                 mode="lines",
                 name=label,
                 legendgroup=GHOST_GROUP,
@@ -121,13 +145,14 @@ def _ghost_per_wheel(fig: go.Figure, ghost, history: str, scale: float) -> go.Fi
     return fig
 
 
-def contact_force_figure(results: dict, t_cursor_s=None, ghost=None) -> go.Figure:
+def contact_force_figure(results: dict, t_cursor_s=None, ghost=None, max_points: int | None = None) -> go.Figure:
     """Contact force P_i(t) [kN] of wheels 1–4 (compression positive); below the zero line the wheel would lift.
 
-    `ghost` is ``(label, Result)`` drawn faint under the runs, or None.
+    `ghost` is ``(label, Result)`` drawn faint under the runs, or None. `max_points` thins each run's
+    lines to about that many samples, every peak and trough kept (`envelope_samples`).
     """
-    fig = _ghost_per_wheel(go.Figure(), ghost, "contact_force_N", 1e-3)
-    fig = _lines_per_wheel(fig, results, "contact_force_N", 1e-3)
+    fig = _ghost_per_wheel(go.Figure(), ghost, "contact_force_N", 1e-3, max_points)
+    fig = _lines_per_wheel(fig, results, "contact_force_N", 1e-3, max_points)
     fig.add_hline(
         y=0.0,
         line=dict(color="black", width=1),
@@ -138,9 +163,10 @@ def contact_force_figure(results: dict, t_cursor_s=None, ghost=None) -> go.Figur
     return _layout(fig, "Wheel–rail contact force", "time t [s]", "contact force P [kN]")
 
 
-def rail_under_wheels_figure(results: dict, t_cursor_s=None) -> go.Figure:
-    """Rail displacement under each wheel y_r(x_wi(t), t) [mm], upward positive."""
-    fig = _lines_per_wheel(go.Figure(), results, "rail_under_wheels_m", 1e3)
+def rail_under_wheels_figure(results: dict, t_cursor_s=None, max_points: int | None = None) -> go.Figure:
+    """Rail displacement under each wheel y_r(x_wi(t), t) [mm], upward positive (`max_points`: as
+    `contact_force_figure`)."""
+    fig = _lines_per_wheel(go.Figure(), results, "rail_under_wheels_m", 1e3, max_points)
     _cursor(fig, t_cursor_s)
     return _layout(fig, "Rail displacement under the wheels", "time t [s]", "rail displacement y_r [mm]")
 
@@ -245,15 +271,17 @@ def rail_shape_figure(result, time_index: int, static=None, others: dict | None 
     )
 
 
-def bogie_rotation_figure(results: dict) -> go.Figure:
-    """Rotation of bogie 2, θ_b2(t) [mrad], one line per run (the paper's Figure 3)."""
+def bogie_rotation_figure(results: dict, max_points: int | None = None) -> go.Figure:
+    """Rotation of bogie 2, θ_b2(t) [mrad], one line per run (the paper's Figure 3; `max_points`: as
+    `contact_force_figure`)."""
     column = VEHICLE_DOFS.index("theta_b2")
     fig = go.Figure()
     for run_index, (label, result) in enumerate(results.items()):
+        rows = envelope_samples(len(result.t_s), result.vehicle[:, column], max_points)
         fig.add_trace(
             go.Scatter(
-                x=result.t_s,
-                y=result.vehicle[:, column] * 1e3,
+                x=result.t_s[rows],
+                y=result.vehicle[rows, column] * 1e3,
                 mode="lines",
                 name=label,
                 line=dict(width=1.4, dash=RUN_DASHES[run_index % len(RUN_DASHES)]),

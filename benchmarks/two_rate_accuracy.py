@@ -1,0 +1,66 @@
+"""Two-rate stepping against the same run on the fine step throughout (a script, not a test).
+
+For each Hertz run of the table (converged preset, 40 m of travel) the automatic, two-rate run
+(model/step_schedule.py) is compared with the run at its fine step everywhere (`run.dt_s` given):
+the peak and minimum contact force and the largest difference of the whole force history, in % of
+the static wheel load P0, and the largest difference of the force into the subgrade, in % of its
+peak. Prints a markdown table.
+
+    python benchmarks/two_rate_accuracy.py
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
+
+from vti.model import preset, simulate  # noqa: E402
+from vti.model.track import Zone  # noqa: E402
+
+UBM = {"foundation.under_ballast_mat_stiffness_N_m": 30e6, "foundation.under_ballast_mat_damping_N_s_m": 23.87e3}
+
+
+def cases():
+    base = preset("converged", {"flat.depth_mm": 1.0, "run.travel_m": 40.0, "run.model": "hertz", "run.speed_kmh": 36})
+    for v in (10, 36, 120, 200):
+        yield f"{v} km/h, 1 mm flat", base.with_overrides({"run.speed_kmh": v})
+    yield "100 km/h, 3 mm flat", base.with_overrides({"run.speed_kmh": 100, "flat.depth_mm": 3})
+    yield (
+        "60 km/h, 2 mm haversine flat",
+        base.with_overrides({"run.speed_kmh": 60, "flat.depth_mm": 2, "flat.shape": "haversine"}),
+    )
+    yield "100 km/h, FRA class 6 roughness", base.with_overrides({"run.speed_kmh": 100, "roughness.profile": "fra6"})
+    yield "36 km/h, soft spot", dataclasses.replace(base, zones=(Zone(40.0, 46.0, {"subgrade_factor": 0.3}),))
+    yield "36 km/h, under-ballast mat", base.with_overrides(UBM)
+
+
+def row(label: str, scenario) -> str:
+    two_rate = simulate(scenario)
+    fine = simulate(scenario.with_overrides({"run.dt_s": two_rate.dt_s}))
+    p0 = float(np.mean(two_rate.static_contact_force_N))
+    f, f_ref = two_rate.contact_force_N, fine.contact_force_N
+    g, g_ref = two_rate.subgrade_force_N, fine.subgrade_force_N
+    taken = two_rate.info.get("time_steps_taken", two_rate.steps)
+    return (
+        f"| {label} | {taken} / {two_rate.steps} | {(f.max() - f_ref.max()) / p0 * 100:+.3f} | "
+        f"{(f.min() - f_ref.min()) / p0 * 100:+.3f} | {np.abs(f - f_ref).max() / p0 * 100:.3f} | "
+        f"{np.abs(g - g_ref).max() / np.abs(g_ref).max() * 100:.3f} |"
+    )
+
+
+def main() -> None:
+    print(
+        "| run (Hertz, converged, 40 m) | steps taken / record rows | Δ peak [% P0] | Δ min [% P0] | "
+        "max Δ force history [% P0] | max Δ subgrade force [% of its peak] |"
+    )
+    print("| --- | --- | --- | --- | --- | --- |")
+    for label, scenario in cases():
+        print(row(label, scenario), flush=True)
+
+
+if __name__ == "__main__":
+    main()

@@ -15,19 +15,30 @@ import math
 import numpy as np
 
 from .parameters import Scenario
-from .timestep import resolved_time_scales
+from .timestep import coarse_time_scales, resolved_time_scales
+
+
+def _worst_period_error(scales: dict, dt_s: float) -> tuple[float, str | None]:
+    worst, what = 0.0, None
+    for name, duration_s in scales.items():
+        error = (2 * math.pi * dt_s / duration_s) ** 2 / 12
+        if error > worst:
+            worst, what = error, name
+    return worst, what
 
 
 def a_priori_error(result) -> dict:
-    """{method, relative, time_scale}: the largest period error of the resolved time scales at dt."""
-    worst, what = 0.0, None
-    for name, duration_s in resolved_time_scales(result.scenario).items():
-        steps = duration_s / result.dt_s
-        error = (2 * math.pi / steps) ** 2 / 12
-        if error > worst:
-            worst, what = error, name
-    return {"method": "a priori: period error (ω·dt)²/12 of the fastest resolved time scale",
-            "relative": worst, "time_scale": what}  # fmt: skip
+    """{method, relative, time_scale}: the largest period error of the resolved time scales at dt; a
+    two-rate run (step_schedule.py) adds the same for its long step and the scales it resolves."""
+    worst, what = _worst_period_error(resolved_time_scales(result.scenario), result.dt_s)
+    out = {"method": "a priori: period error (ω·dt)²/12 of the fastest resolved time scale",
+           "relative": worst, "time_scale": what}  # fmt: skip
+    coarse_dt = result.info.get("coarse_dt_s")
+    if coarse_dt:
+        worst, what = _worst_period_error(coarse_time_scales(result.scenario), coarse_dt)
+        out["long_steps"] = {"dt_s": coarse_dt, "relative": worst, "time_scale": what}
+        out["relative"] = max(out["relative"], worst)
+    return out
 
 
 def _extremes(result) -> tuple[float, float, float]:

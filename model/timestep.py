@@ -68,14 +68,24 @@ def automatic_time_step(scenario: Scenario) -> float:
     return min([MAX_DT_S] + [duration / n for duration, n in _limits(scenario).values()])
 
 
-def coarse_time_step(scenario: Scenario) -> float:
-    """The step away from a flat's passages (step_schedule.py): the automatic rule without the flat
-    and, for a stiff contact on a smooth rail, without the contact mode, which only an impact excites."""
+def _coarse_limits(scenario: Scenario) -> dict[str, tuple[float, float]]:
+    """`_limits` without the flat and, for a stiff contact on a smooth rail, without the contact mode,
+    which only an impact excites: what the long steps away from a flat's passages resolve."""
     limits = _limits(scenario)
     limits.pop("wheel-flat passage (L_f / V)", None)
     if contact_law(scenario.run.model).code == HERTZ and scenario.roughness.profile == "none":
         limits.pop("contact mode period")
-    return min([MAX_DT_S] + [duration / n for duration, n in limits.values()])
+    return limits
+
+
+def coarse_time_step(scenario: Scenario) -> float:
+    """The step away from a flat's passages (step_schedule.py)."""
+    return min([MAX_DT_S] + [duration / n for duration, n in _coarse_limits(scenario).values()])
+
+
+def coarse_time_scales(scenario: Scenario) -> dict[str, float]:
+    """{time scale: its duration [s]} of every scale the long steps resolve."""
+    return {what: duration for what, (duration, _) in _coarse_limits(scenario).items()}
 
 
 def checked_time_step(scenario: Scenario) -> float:

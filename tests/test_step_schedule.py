@@ -78,6 +78,10 @@ def test_two_rate_run_agrees_with_the_fine_step_throughout(speed_kmh):
     assert two_rate.info["time_steps_taken"] < 0.7 * two_rate.steps
     fine = simulate(scenario.with_overrides({"run.dt_s": two_rate.dt_s}))
     assert "coarse_dt_s" not in fine.info and fine.steps == two_rate.steps
+    summary = two_rate.summary()  # the long step is reported with the a-priori error of what it resolves
+    assert summary["coarse_dt_s"] == two_rate.info["coarse_dt_s"]
+    long_steps = summary["estimated_error"]["long_steps"]
+    assert long_steps["dt_s"] == summary["coarse_dt_s"] and long_steps["time_scale"] != "contact mode period"
     static = float(np.mean(two_rate.static_contact_force_N))
     f, f_ref = two_rate.contact_force_N, fine.contact_force_N
     assert abs(f.max() - f_ref.max()) / static < 2e-3

@@ -176,7 +176,7 @@ class ExplorerApp:
         self._wire_callbacks()
         expected = (ParameterError, DivergenceError)
         self.runner = LatestRunner(
-            self._solve, self._publish, self._show_status, debounce_s=0.15, expected_errors=expected
+            self._solve, self._publish, self._show_status, debounce_s=0.15, expected_errors=expected, leading=True
         )
         self.shape_runner = LatestRunner(
             self._rail_shape_figure, self._show_rail_shape, debounce_s=0.15, name="rail-shape"
@@ -218,12 +218,17 @@ class ExplorerApp:
             self.gui_scenario.value = OWN_SETTINGS
 
     # ------------------------------------------------------------------ solving (worker thread)
+    def _simulate(self, scenario):
+        """One run of a solve, stopped at its next progress report once a newer change has arrived (a
+        few reports only: each is a return from the compiled loop, which must then win the GIL back)."""
+        return simulate(scenario, progress=lambda done, total: self.runner.stop_if_superseded(), progress_reports=10)
+
     def _solve(self, values: ControlValues) -> Solved:
         check_solve(values)  # also covers changes made on the server (a preset's k)
         start = time.perf_counter()
-        results = {label: simulate(s) for label, s in scenarios_from_controls(values).items()}
+        results = {label: self._simulate(s) for label, s in scenarios_from_controls(values).items()}
         versus = versus_scenario(values)
-        versus_result = simulate(versus) if versus is not None else None
+        versus_result = self._simulate(versus) if versus is not None else None
         label = self.gui_animate.value if self.gui_animate.value in results else next(iter(results))
         prepared = PreparedResult.build(results[label], label, self.scene.mesh)
         shown = self.solved  # the run on screen now becomes this one's ghost, in the charts and the scene

@@ -3,9 +3,12 @@
 Why: a slider drag sends a value every ~50 ms and a solve takes ~0.3–1 s. Solving in each
 callback would start overlapping solves and show stale results. Here a request only records
 itself; one worker thread waits until the requests pause for `debounce_s`, computes the
-newest, and publishes it only if no newer request arrived meanwhile (a running numba solve
-cannot be interrupted, so a superseded result is simply dropped). A failed request reports
-its error and leaves `last_good` untouched, so the page keeps showing the last good result.
+newest, and publishes it only if no newer request arrived meanwhile. With `leading`, a request
+that follows `debounce_s` of quiet (a typed value, a click, the start of a drag) is computed at
+once. A compute that calls `stop_if_superseded()` now and then (the solve does, from its progress
+reports) stops there as soon as a newer request arrives; one that does not runs to its end and its
+result is dropped. A failed request reports its error and leaves `last_good` untouched, so the
+page keeps showing the last good result.
 """
 
 from __future__ import annotations
@@ -19,6 +22,10 @@ from typing import Any, Generic, TypeVar
 
 Req = TypeVar("Req")
 Res = TypeVar("Res")
+
+
+class Superseded(Exception):
+    """Raised by `LatestRunner.stop_if_superseded` in a compute that a newer request has replaced."""
 
 
 @dataclass(frozen=True)
@@ -39,6 +46,7 @@ class LatestRunner(Generic[Req, Res]):
         on_result: called in the worker thread with (request, result) for each published result.
         on_status: called in the worker thread with each `Status`.
         debounce_s: quiet time required after the last request before computing.
+        leading: compute a request that follows `debounce_s` of quiet at once.
         expected_errors: exception types whose message alone is shown (others add their type).
     """
 
@@ -50,11 +58,15 @@ class LatestRunner(Generic[Req, Res]):
         debounce_s: float = 0.2,
         expected_errors: tuple[type[BaseException], ...] = (),
         name: str = "solver",
+        leading: bool = False,
     ):
         self._compute = compute
         self._on_result = on_result or (lambda req, res: None)
         self._on_status = on_status or (lambda status: None)
         self._debounce_s = debounce_s
+        self._leading = leading
+        self._starts_at_once = False  # the queued request came after debounce_s of quiet (`leading`)
+        self._running = -1  # generation of the compute in progress
         self._expected = expected_errors
         self._cond = threading.Condition()
         self._request: Any = None
@@ -72,11 +84,22 @@ class LatestRunner(Generic[Req, Res]):
     def request(self, request: Req) -> int:
         """Queue `request`, superseding any queued or running one; returns its generation number."""
         with self._cond:
+            now = time.monotonic()
             self._generation += 1
+            self._starts_at_once = (
+                self._leading and not self._has_request and now - self._last_request_time >= self._debounce_s
+            )
             self._request, self._has_request = request, True
-            self._last_request_time = time.monotonic()
+            self._last_request_time = now
             self._cond.notify_all()
             return self._generation
+
+    def stop_if_superseded(self) -> None:
+        """Raise `Superseded` when a newer request has arrived since the running compute started
+        (call it from that compute, e.g. from a solver's progress report)."""
+        with self._cond:
+            if self._generation != self._running:
+                raise Superseded
 
     @property
     def generation(self) -> int:
@@ -105,14 +128,15 @@ class LatestRunner(Generic[Req, Res]):
         with self._cond:
             while not self._has_request and not self._stopped:
                 self._cond.wait()
-            while not self._stopped:
+            while not self._stopped and not self._starts_at_once:
                 quiet = time.monotonic() - self._last_request_time
                 if quiet >= self._debounce_s:
                     break
                 self._cond.wait(self._debounce_s - quiet)
             if self._stopped:
                 return None
-            self._has_request, self._busy = False, True
+            self._has_request, self._busy, self._starts_at_once = False, True, False
+            self._running = self._generation
             return self._generation, self._request
 
     def _loop(self) -> None:
@@ -133,6 +157,9 @@ class LatestRunner(Generic[Req, Res]):
         start = time.perf_counter()
         try:
             result = self._compute(request)
+        except Superseded:
+            self._status(Status("superseded", generation))
+            return
         except Exception as error:  # noqa: BLE001 - every failure must reach the page, not kill the worker
             if self.generation != generation:
                 self._status(Status("superseded", generation))

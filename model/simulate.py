@@ -117,10 +117,12 @@ def _march(
     record: Record,
     n_steps: int,
     progress,
+    reports: int = PROGRESS_CHUNKS,
 ):
     """Run the compiled loop over the plan's segments (step_schedule.Segment), converting the state's
-    predictors where the step changes; each in one call, or in chunks that report `progress`."""
-    chunk = n_steps if progress is None else max(1, -(-n_steps // PROGRESS_CHUNKS))
+    predictors where the step changes; each in one call, or in about `reports` chunks that report
+    `progress`."""
+    chunk = n_steps if progress is None else max(1, -(-n_steps // reports))
     stride_now = plan[0].stride
     for segment in plan:
         stepper = steppers[segment.stride]
@@ -166,11 +168,17 @@ def _contact_lost_on_long_steps(plan, contact_force_N: np.ndarray) -> bool:
 
 
 def integrate(
-    scenario: Scenario, system: System | None = None, dt_s: float | None = None, state0=None, progress=None
+    scenario: Scenario,
+    system: System | None = None,
+    dt_s: float | None = None,
+    state0=None,
+    progress=None,
+    progress_reports: int = PROGRESS_CHUNKS,
 ) -> Result:
     """March the scenario from its static start (or from `state0` = (u, v, a), full coordinates).
 
-    `progress(steps_done, n_steps)`, if given, is called from this thread as the run advances.
+    `progress(steps_done, n_steps)`, if given, is called from this thread as the run advances, about
+    `progress_reports` times and at each stage of the set-up (an exception it raises ends the run).
     """
     wall0 = time.perf_counter()
     system = system or build_system(scenario)
@@ -237,11 +245,11 @@ def integrate(
         x_wheels0=x_w[0].copy(), speed=float(run.speed_m_s), dt=float(dt),
         r=np.ascontiguousarray(r), rd=np.ascontiguousarray(rd), rdd=np.ascontiguousarray(rdd),
     )  # fmt: skip
-    last, status = _march(steppers, plan, system, excitation, state, record, n_steps, progress)
+    last, status = _march(steppers, plan, system, excitation, state, record, n_steps, progress, progress_reports)
     steps_taken = sum((seg.stop - seg.start) // seg.stride for seg in plan)
     if status == OK and _contact_lost_on_long_steps(plan, record.mu):
         # a flight the flat's windows did not foresee (step_schedule.py): its landing needs the fine step
-        return integrate(scenario, system, dt_s=dt, state0=state0, progress=progress)
+        return integrate(scenario, system, dt_s=dt, state0=state0, progress=progress, progress_reports=progress_reports)
     if status == NO_CONTACT_CONVERGENCE:
         raise DivergenceError(
             f"the integration diverged at t = {t[last + 1]:.4g} s (step {last + 1} of {n_steps}, dt = {dt:.3g} s): "
@@ -279,6 +287,6 @@ def integrate(
     )
 
 
-def simulate(scenario: Scenario, progress=None) -> Result:
+def simulate(scenario: Scenario, progress=None, progress_reports: int = PROGRESS_CHUNKS) -> Result:
     """Run `scenario` from its static equilibrium at x0 and return its Result (`progress`: see `integrate`)."""
-    return integrate(scenario, progress=progress)
+    return integrate(scenario, progress=progress, progress_reports=progress_reports)

@@ -86,8 +86,8 @@ def _scenario_and_info(path, data) -> tuple[Scenario, dict]:
         raise ResultFileError(f"{problem} (its parameters do not describe a scenario: {exc})") from None
 
 
-_SCAN_STRIDE = 16
-_SCAN_MARGIN = 0.03
+_SCAN_STRIDE = 16  # rail_displacement_min_m: every this many rows are scanned along the whole rail
+_SCAN_MARGIN = 0.03  # ... and, row by row, those within this fraction of the lowest value found
 
 
 @dataclass

@@ -189,8 +189,7 @@ def integrate(
     n_steps = max(1, int(np.ceil(run.duration_s / dt - 1e-9)))
     dt = run.duration_s / n_steps
     check_fits_in_memory(scenario, n_steps)
-    report = progress or (lambda done, total: None)
-    report(0, n_steps)  # each stage of the set-up is a report too: a caller may stop the run at any of them
+    report = progress or (lambda done, total: None)  # each set-up stage reports too: a caller may stop there
     t = np.arange(n_steps + 1) * dt
     x_w = wheel_positions(scenario.vehicle, run.start_position_m + run.speed_m_s * t)
     profile = rail_profile(scenario.roughness, scenario.rail.length_m)
@@ -247,18 +246,19 @@ def integrate(
     )  # fmt: skip
     last, status = _march(steppers, plan, system, excitation, state, record, n_steps, progress, progress_reports)
     steps_taken = sum((seg.stop - seg.start) // seg.stride for seg in plan)
+    steps_said = f"dt = {dt:.3g} s" + (f", long steps of {max(steppers) * dt:.3g} s" if len(steppers) > 1 else "")
     if status == OK and _contact_lost_on_long_steps(plan, record.mu):
         # a flight the flat's windows did not foresee (step_schedule.py): its landing needs the fine step
         return integrate(scenario, system, dt_s=dt, state0=state0, progress=progress, progress_reports=progress_reports)
     if status == NO_CONTACT_CONVERGENCE:
         raise DivergenceError(
-            f"the integration diverged at t = {t[last + 1]:.4g} s (step {last + 1} of {n_steps}, dt = {dt:.3g} s): "
+            f"the integration diverged at t = {t[last + 1]:.4g} s (step {last + 1} of {n_steps}, {steps_said}): "
             f"the contact forces did not converge in {stepper.contact.max_iterations} Newton iterations. "
             "Try a smaller run.dt_s."
         )
     if status == DIVERGED:
         raise DivergenceError(
-            f"the integration diverged at t = {t[last]:.4g} s (step {last} of {n_steps}, dt = {dt:.3g} s): "
+            f"the integration diverged at t = {t[last]:.4g} s (step {last} of {n_steps}, {steps_said}): "
             f"a displacement became non-finite or exceeded {BLOWUP_RAIL_M} m. Try a smaller run.dt_s."
         )
     vehicle = np.empty((n_steps + 1, 10))

@@ -245,3 +245,12 @@ def test_layer_kernels_equal_the_node_elimination_in_plain_numpy():
     assert u_p == pytest.approx(p, rel=1e-12)
     assert vh_p == pytest.approx(c4 * p - vh_old, rel=1e-12)
     assert ah_p == pytest.approx(c4 * (c4 * p - vh_old) - ah_old, rel=1e-12)
+
+
+def test_fill_rows_is_linear_between_its_end_rows():
+    rows = RNG.standard_normal((9, 4))
+    expected = rows.copy()
+    w = np.arange(1, 8)[:, None] / 8
+    expected[1:8] = (1 - w) * rows[0] + w * rows[8]
+    sk.fill_rows(rows, 0, 8)
+    assert np.allclose(rows, expected, rtol=0, atol=1e-15)

@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 
 from vti.model import build_system, preset, simulate
-from vti.model import step_kernels as sk
 from vti.model import step_schedule as ss
 from vti.model.contact_laws import contact_law
 from vti.model.stepping import build_stepper
@@ -39,15 +38,6 @@ def test_plan_covers_the_run_and_steps_finely_wherever_asked(stride):
         if seg.stride > 1:  # a long step never ends on a row that asked for fine steps
             assert not fine[seg.start + 1 : seg.stop + 1].any()
     assert fine[:31].all() and fine[195:233].all() and not fine[300]
-
-
-def test_fill_rows_is_linear_between_its_end_rows():
-    rows = RNG.standard_normal((9, 4))
-    expected = rows.copy()
-    w = np.arange(1, 8)[:, None] / 8
-    expected[1:8] = (1 - w) * rows[0] + w * rows[8]
-    sk.fill_rows(rows, 0, 8)
-    assert np.allclose(rows, expected, rtol=0, atol=1e-15)
 
 
 @pytest.mark.parametrize("zones", [(), (Zone(4.0, 9.0, {"subgrade_factor": 0.3}),)], ids=["uniform", "zones"])

@@ -111,3 +111,19 @@ def test_most_downward_rail_displacement_equals_the_whole_grid_at_every_row(zone
     x = np.linspace(0.0, rail.length_m, int(rail.length_m / scenario.foundation.sleeper_spacing_m * 4) + 1)
     everywhere = (result.rail_coords @ rail_basis(x, rail.length_m, rail.n_harmonics).T).min()
     assert result.rail_displacement_min_m() == min(everywhere, result.rail_under_wheels_m.min())
+
+
+def test_the_text_and_the_explorer_summary_state_both_steps_of_a_two_rate_run():
+    from vti import charts
+    from vti.output import run_text
+
+    result = simulate(hertz_pass())
+    summary = result.summary()
+    coarse_ms = f"{summary['coarse_dt_s'] * 1e3:.4g} ms elsewhere"
+    assert coarse_ms in run_text(summary, result.scenario)
+    assert f"{summary['time_steps_taken']} time steps over {result.steps} record rows" in run_text(
+        summary, result.scenario
+    )
+    table = charts.summary_markdown({"Hertz": result})
+    assert f"| long step away from the flat [ms] | {summary['coarse_dt_s'] * 1e3:.4g} |" in table
+    assert f"| time steps taken | {summary['time_steps_taken']} |" in table

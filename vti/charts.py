@@ -443,7 +443,12 @@ def summary_rows(results: dict) -> tuple[list[str], list[list[str]]]:
         row("most downward rail displacement [mm]", lambda s: f"{s['rail_displacement_min_m'] * 1e3:.3f}"),
         row("max sleeper displacement [mm]", lambda s: f"{s['sleeper_displacement_max_m'] * 1e3:.3f}"),
         row("time step dt [ms]", lambda s: f"{s['dt_s'] * 1e3:.4g}"),
+        row(
+            "long step away from the flat [ms]",
+            lambda s: f"{s['coarse_dt_s'] * 1e3:.4g}" if s.get("coarse_dt_s") else "—",
+        ),
         row("steps", lambda s: str(s["steps"])),
+        row("time steps taken", lambda s: str(s.get("time_steps_taken", s["steps"]))),
         row("solve time [s]", lambda s: f"{s['wall_time_s']:.3f}"),
     ]
     return header, rows

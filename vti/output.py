@@ -32,8 +32,8 @@ def scenario_line(
     if dt_s is not None:
         note = dt_note or ("automatic" if run.dt_s is None else "given")
         parts.append(f"dt = {dt_s * 1e3:.4g} ms ({note})")
-    if steps is not None:
-        parts.append(f"{steps} steps")
+    if steps is not None:  # a str says it all (a two-rate run's steps taken and record rows)
+        parts.append(steps if isinstance(steps, str) else f"{steps} steps")
     if run.speed_m_s > 0:
         parts += [f"V = {run.speed_kmh:.4g} km/h", f"travel {run.travel_m:g} m from x0 = {run.start_position_m:g} m"]
     else:
@@ -110,7 +110,14 @@ def run_text(summary: dict, scenario: Scenario) -> str:
             f"\n\nestimated error (a priori, {error['time_scale']}): {100 * error['relative']:.2g} % of its period;"
             " --check-convergence measures it"
         )
-    out = [scenario_line(scenario, summary["dt_s"], summary["steps"]), wheels, "", extremes]
+    coarse = summary.get("coarse_dt_s")
+    note = None if not coarse else f"automatic, around the flat's passages; {coarse * 1e3:.4g} ms elsewhere"
+    steps = (
+        summary["steps"]
+        if not coarse
+        else f"{summary['time_steps_taken']} time steps over {summary['steps']} record rows"
+    )
+    out = [scenario_line(scenario, summary["dt_s"], steps, dt_note=note), wheels, "", extremes]
     intervals = summary["contact_loss_intervals"]
     if intervals:
         rows = [

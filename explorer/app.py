@@ -176,7 +176,7 @@ class ExplorerApp:
         self._wire_callbacks()
         expected = (ParameterError, DivergenceError)
         self.runner = LatestRunner(
-            self._solve, self._publish, self._show_status, debounce_s=0.15, expected_errors=expected, leading=True
+            self._solve, self._publish, self._show_status, debounce_s=0.15, expected_errors=expected
         )
         self.shape_runner = LatestRunner(
             self._rail_shape_figure, self._show_rail_shape, debounce_s=0.15, name="rail-shape"

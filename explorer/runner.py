@@ -3,9 +3,9 @@
 Why: a slider drag sends a value every ~50 ms and a solve takes ~0.3–1 s. Solving in each
 callback would start overlapping solves and show stale results. Here a request only records
 itself; one worker thread waits until the requests pause for `debounce_s`, computes the
-newest, and publishes it only if no newer request arrived meanwhile. With `leading`, a request
-that follows `debounce_s` of quiet (a typed value, a click, the start of a drag) is computed at
-once. A compute that calls `stop_if_superseded()` now and then (the solve does, from its progress
+newest, and publishes it only if no newer request arrived meanwhile. (Computing a request that
+follows a quiet spell at once, without the debounce, was tried: on 2 cores the solve then competes
+with the page redrawing the change and took longer than the debounce saved.) A compute that calls `stop_if_superseded()` now and then (the solve does, from its progress
 reports) stops there as soon as a newer request arrives; one that does not runs to its end and its
 result is dropped. A failed request reports its error and leaves `last_good` untouched, so the
 page keeps showing the last good result.
@@ -46,7 +46,6 @@ class LatestRunner(Generic[Req, Res]):
         on_result: called in the worker thread with (request, result) for each published result.
         on_status: called in the worker thread with each `Status`.
         debounce_s: quiet time required after the last request before computing.
-        leading: compute a request that follows `debounce_s` of quiet at once.
         expected_errors: exception types whose message alone is shown (others add their type).
     """
 
@@ -58,14 +57,11 @@ class LatestRunner(Generic[Req, Res]):
         debounce_s: float = 0.2,
         expected_errors: tuple[type[BaseException], ...] = (),
         name: str = "solver",
-        leading: bool = False,
     ):
         self._compute = compute
         self._on_result = on_result or (lambda req, res: None)
         self._on_status = on_status or (lambda status: None)
         self._debounce_s = debounce_s
-        self._leading = leading
-        self._starts_at_once = False  # the queued request came after debounce_s of quiet (`leading`)
         self._running = -1  # generation of the compute in progress
         self._expected = expected_errors
         self._cond = threading.Condition()
@@ -84,13 +80,9 @@ class LatestRunner(Generic[Req, Res]):
     def request(self, request: Req) -> int:
         """Queue `request`, superseding any queued or running one; returns its generation number."""
         with self._cond:
-            now = time.monotonic()
             self._generation += 1
-            self._starts_at_once = (
-                self._leading and not self._has_request and now - self._last_request_time >= self._debounce_s
-            )
             self._request, self._has_request = request, True
-            self._last_request_time = now
+            self._last_request_time = time.monotonic()
             self._cond.notify_all()
             return self._generation
 
@@ -128,14 +120,14 @@ class LatestRunner(Generic[Req, Res]):
         with self._cond:
             while not self._has_request and not self._stopped:
                 self._cond.wait()
-            while not self._stopped and not self._starts_at_once:
+            while not self._stopped:
                 quiet = time.monotonic() - self._last_request_time
                 if quiet >= self._debounce_s:
                     break
                 self._cond.wait(self._debounce_s - quiet)
             if self._stopped:
                 return None
-            self._has_request, self._busy, self._starts_at_once = False, True, False
+            self._has_request, self._busy = False, True
             self._running = self._generation
             return self._generation, self._request
 

@@ -126,16 +126,6 @@ def test_freed_memory_is_handed_back_where_the_c_library_can():
     assert release_freed_memory() is (platform.libc_ver()[0] == "glibc")
 
 
-def test_a_change_after_a_quiet_spell_is_computed_without_waiting_for_the_debounce():
-    """`leading`: a typed value or a click after a quiet spell starts at once (here the debounce is
-    longer than the test's whole wait, so only the leading edge can finish it)."""
-    rec = Recorder()
-    runner = LatestRunner(GatedSquare(rec), rec.on_result, rec.on_status, debounce_s=10 * WAIT_S, leading=True)
-    runner.request(3)
-    assert runner.wait_idle(WAIT_S) and rec.results == [(3, 9)]
-    runner.stop()
-
-
 def test_a_compute_that_checks_stops_as_soon_as_a_newer_request_arrives():
     """A compute calling stop_if_superseded (the solve does, from its progress reports) ends there:
     the newer request is computed next and only its result is published."""
@@ -150,7 +140,7 @@ def test_a_compute_that_checks_stops_as_soon_as_a_newer_request_arrives():
             time.sleep(0.001)
         return x * x
 
-    runner = LatestRunner(compute, rec.on_result, rec.on_status, debounce_s=0.01, leading=True)
+    runner = LatestRunner(compute, rec.on_result, rec.on_status, debounce_s=0.01)
     runner.request(1)
     assert started.wait(WAIT_S)
     runner.request(2)

@@ -3,9 +3,8 @@
 Why: a slider drag sends a value every ~50 ms and a solve takes ~0.3–1 s. Solving in each
 callback would start overlapping solves and show stale results. Here a request only records
 itself; one worker thread waits until the requests pause for `debounce_s`, computes the
-newest, and publishes it only if no newer request arrived meanwhile. (Computing a request that
-follows a quiet spell at once, without the debounce, was tried: on 2 cores the solve then competes
-with the page redrawing the change and took longer than the debounce saved.) A compute that calls `stop_if_superseded()` now and then (the solve does, from its progress
+newest, and publishes it only if no newer request arrived meanwhile (also after a quiet spell:
+at the change itself the solve would compete with the page redrawing it). A compute that calls `stop_if_superseded()` now and then (the solve does, from its progress
 reports) stops there as soon as a newer request arrives; one that does not runs to its end and its
 result is dropped. A failed request reports its error and leaves `last_good` untouched, so the
 page keeps showing the last good result.

@@ -74,6 +74,11 @@ def initial_state(system: System, scenario: Scenario, r0, rd0, model: int, rdd0=
     return static, u, v, a
 
 
+def _rail_at_sleepers(system: System, layout, rail_natural: np.ndarray) -> np.ndarray:
+    """The rail's value at each sleeper (Φ_s z, z in natural order) in the foundation layout, (2h,)."""
+    return np.ascontiguousarray(layout.to_layout(system.sleeper_basis @ rail_natural).reshape(-1))
+
+
 def _loop_state(system: System, stepper: Stepper, u, v, a, mu0) -> LoopState:
     """(u, v, a) in full coordinates → the loop's predictor-form state in its layouts."""
     dt, order, layout = stepper.dt_s, stepper.rail.order, stepper.layout
@@ -89,7 +94,6 @@ def _loop_state(system: System, stepper: Stepper, u, v, a, mu0) -> LoopState:
         nodes = x[system.layer_nodes].reshape(system.n_layers, -1)
         return np.ascontiguousarray(layout.to_layout(nodes).reshape(system.n_layers, -1))
 
-    rail_at_sleepers = system.sleeper_basis @ vh[system.rail]
     return LoopState(
         u_z=np.ascontiguousarray(u[system.rail][order]),
         vh_z=np.ascontiguousarray(vh[system.rail][order]),
@@ -97,7 +101,7 @@ def _loop_state(system: System, stepper: Stepper, u, v, a, mu0) -> LoopState:
         u_f=foundation(u),
         vh_f=foundation(vh),
         ah_f=foundation(ah),
-        ys_vh=np.ascontiguousarray(layout.to_layout(rail_at_sleepers).reshape(-1)),
+        ys_vh=_rail_at_sleepers(system, layout, vh[system.rail]),
         u_p=layer_nodes(u),
         vh_p=layer_nodes(vh),
         ah_p=layer_nodes(ah),
@@ -155,8 +159,7 @@ def _change_step(system: System, old: Stepper, new: Stepper, state: LoopState) -
         x[...] = natural[new.rail.order]
     u_natural = np.empty_like(state.u_z)
     u_natural[new.rail.order] = state.u_z
-    rail_at_sleepers = new.layout.to_layout(system.sleeper_basis @ u_natural).reshape(-1)
-    state.ys_vh[...] += (2 / new.dt_s - 2 / old.dt_s) * rail_at_sleepers
+    state.ys_vh[...] += (2 / new.dt_s - 2 / old.dt_s) * _rail_at_sleepers(system, new.layout, u_natural)
 
 
 def _contact_lost_on_long_steps(plan, contact_force_N: np.ndarray) -> bool:

@@ -99,19 +99,24 @@ def envelope_samples(n: int, y: np.ndarray, max_points: int | None) -> np.ndarra
     return np.unique(np.concatenate(keep))
 
 
+def _wheel_series(result, history: str, scale: float, max_points: int | None) -> list:
+    """(t, `getattr(result, history)[:, w] * scale`) of each wheel, on the rows `envelope_samples` keeps."""
+    data = getattr(result, history)
+    rows = envelope_samples(len(result.t_s), data, max_points)
+    return [(result.t_s[rows], data[rows, w] * scale) for w in range(data.shape[1])]
+
+
 def _lines_per_wheel(
     fig: go.Figure, results: dict, history: str, scale: float, max_points: int | None = None
 ) -> go.Figure:
     """One line per wheel per run: `getattr(result, history)[:, w] * scale` against t_s (at most about
     `max_points` samples per run, peaks kept: `envelope_samples`)."""
     for run_index, (label, result) in enumerate(results.items()):
-        data = getattr(result, history)
-        rows = envelope_samples(len(result.t_s), data, max_points)
-        for w in range(4):
+        for w, (x, y) in enumerate(_wheel_series(result, history, scale, max_points)):
             fig.add_trace(
                 go.Scatter(
-                    x=result.t_s[rows],
-                    y=data[rows, w] * scale,
+                    x=x,
+                    y=y,
                     mode="lines",
                     name=f"{label} · w{w + 1}",
                     legendgroup=label,
@@ -126,13 +131,11 @@ def _ghost_per_wheel(fig: go.Figure, ghost, history: str, scale: float, max_poin
     if ghost is None:
         return fig
     label, result = ghost
-    data = getattr(result, history)
-    rows = envelope_samples(len(result.t_s), data, max_points)
-    for w in range(4):
+    for w, (x, y) in enumerate(_wheel_series(result, history, scale, max_points)):
         fig.add_trace(
             go.Scatter(
-                x=result.t_s[rows],
-                y=data[rows, w] * scale,
+                x=x,
+                y=y,
                 mode="lines",
                 name=label,
                 legendgroup=GHOST_GROUP,

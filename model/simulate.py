@@ -177,6 +177,7 @@ def integrate(
     state0=None,
     progress=None,
     progress_reports: int = PROGRESS_CHUNKS,
+    rail_route: int | None = None,
 ) -> Result:
     """March the scenario from its static start (or from `state0` = (u, v, a), full coordinates).
 
@@ -220,7 +221,9 @@ def integrate(
         step_schedule(scenario, dt, flat_active, contact_period_s(scenario)) if automatic else [Segment(0, n_steps, 1)]
     )
     report(0, n_steps)
-    steppers = {stride: build_stepper(system, stride * dt, law) for stride in sorted({seg.stride for seg in plan})}
+    steppers = {
+        stride: build_stepper(system, stride * dt, law, rail_route) for stride in sorted({seg.stride for seg in plan})
+    }
     stepper = steppers[plan[0].stride]
     nz, n_sl = system.n_rail, system.n_sleepers
     rows = stepper.vehicle_rows

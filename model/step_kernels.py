@@ -171,6 +171,46 @@ def rows_dot_add(AT, x, y):
 
 
 @kernel
+def rows_times(XT, A, YT):
+    """YT = XT A: the columns X (stored as the rows of XT) times Aᵀ, for any A."""
+    if A.shape[0] * A.shape[1] >= BLAS_MIN_ENTRIES:
+        np.dot(XT, A, YT)
+        return
+    for c in range(XT.shape[0]):
+        for j in range(A.shape[1]):
+            YT[c, j] = 0.0
+        for i in range(A.shape[0]):
+            x = XT[c, i]
+            for j in range(A.shape[1]):
+                YT[c, j] += x * A[i, j]
+
+
+@kernel
+def arrow_solve(inv_d, border, inv_schur, hub, x, y):
+    """y = D⁻¹ x for D diagonal but for one coordinate (the hub) coupled to the others:
+    D[hub, i] = D[i, hub] = border[i] (sleeper_space.Arrow). Eliminating the others leaves the hub's
+    y_h = (x_h − Σ b_i x_i/d_i) / (d_h − Σ b_i²/d_i), then y_i = (x_i − b_i y_h)/d_i."""
+    acc = x[hub]
+    for i in range(x.shape[0]):
+        acc -= border[i] * inv_d[i] * x[i]
+    y_hub = acc * inv_schur
+    for i in range(x.shape[0]):
+        y[i] = inv_d[i] * (x[i] - border[i] * y_hub)
+    y[hub] = y_hub
+
+
+@kernel
+def fold_rows(X, index, sign, XF):
+    """XF[c] = F X[c]: each rail coordinate j added, times sign[j], to its base column index[j]
+    (sleeper_space.Fold)."""
+    for c in range(X.shape[0]):
+        for i in range(XF.shape[1]):
+            XF[c, i] = 0.0
+        for j in range(X.shape[1]):
+            XF[c, index[j]] += sign[j] * X[c, j]
+
+
+@kernel
 def solve_small(A, b, x):
     """Gaussian elimination with partial pivoting for the per-step contact system; A, b are overwritten."""
     n = b.shape[0]

@@ -32,14 +32,18 @@ from .foundation_step import (
     layer_loads,
     record_foundation,
 )
+from .sleeper_space import SLEEPER_SPACE
 from .step_kernels import (
     advance,
+    arrow_solve,
     columns_times,
     fill_rows,
+    fold_rows,
     matvec,
     probes,
     row_dots,
     rows_dot_add,
+    rows_times,
     solve_small,
     symmetric_times,
 )
@@ -48,8 +52,11 @@ OK, DIVERGED, NO_CONTACT_CONVERGENCE = 0, 1, 2
 
 
 class RailOps(NamedTuple):
-    """The condensed rail: H as its even/odd blocks (H_odd empty when the track is not symmetric)."""
+    """The condensed rail, on one of two routes (sleeper_space.py): DENSE_H, H as its even/odd blocks
+    (H_odd empty when the track is not symmetric); SLEEPER_SPACE, H by Woodbury's identity from D⁻¹
+    (an arrow) and N × N matrices in the foundation layout (the other route's arrays empty)."""
 
+    route: int
     H_even: np.ndarray
     H_odd: np.ndarray
     order: np.ndarray  # the loop's order of the rail coordinates
@@ -60,6 +67,16 @@ class RailOps(NamedTuple):
     map_rows: np.ndarray  # (2, 2): the loop-order rail coordinates [start, stop) each map uses
     length: float
     k: int
+    inv_d: np.ndarray  # SLEEPER_SPACE: D⁻¹ (sleeper_space.Arrow)
+    border: np.ndarray
+    inv_schur: float
+    hub: int
+    fold_index: np.ndarray  # Φ_L = Φ_base,L[:, fold_index] · fold_sign (sleeper_space.Fold)
+    fold_sign: np.ndarray
+    blocks: np.ndarray  # (2, 4) [base start, stop, layout start, stop]: Φ_base,L, W, Q block-diagonal
+    base_T: tuple  # Φ_base,Lᵀ per block
+    W: tuple  # Φ_L D⁻¹ Φ_Lᵀ per block
+    Q: tuple  # (K_f⁻¹ + W)⁻¹ in the layout, per block
 
 
 class FoundationOps(NamedTuple):
@@ -110,6 +127,8 @@ class SupportOps(NamedTuple):
     W_b: np.ndarray
     beta: np.ndarray  # (n_h, n_z) loop rail order
     columns: np.ndarray  # (n_h, n_z) −H β_h, loop order
+    at_sleepers: np.ndarray  # (n_h, 2h) Φ_L columns_h: the columns at the sleepers, layout
+    cross: np.ndarray  # (n_h, n_h) β_h · columns_h'
     C: np.ndarray  # (n_h, n_h) d_hᵀ S_ff⁻¹ d_h'
     k_eff: np.ndarray  # (n_h,) K_b + (2/dt) C_b
     k_gap: np.ndarray  # (n_h,) K_b g
@@ -188,6 +207,116 @@ def _solve_contacts(contact, n_w, small, rhs, mu, work, jac, step_out):
     return -1
 
 
+@kernel(inline="always")
+def _dot(a, b):
+    acc = 0.0
+    for i in range(a.shape[0]):
+        acc += a[i] * b[i]
+    return acc
+
+
+@kernel(inline="always")
+def _block_times(X, mats, blocks, n_rows, rows_from, buf_in, buf_out, Y):
+    """Y[:n_rows, layout span_b] = X[:n_rows, span_b] mats[b] for the two diagonal blocks b (an empty
+    one gives zeros), X's span being block b's base span (`rows_from` 0) or its layout span (1);
+    through contiguous buffers."""
+    for b in range(2):
+        r0, r1 = blocks[b, 2 * rows_from], blocks[b, 2 * rows_from + 1]
+        c0, c1 = blocks[b, 2], blocks[b, 3]
+        if r1 == r0 or c1 == c0:
+            for c in range(n_rows):
+                for j in range(c0, c1):
+                    Y[c, j] = 0.0
+            continue
+        x_in = buf_in[: n_rows * (r1 - r0)].reshape((n_rows, r1 - r0))
+        y_out = buf_out[: n_rows * (c1 - c0)].reshape((n_rows, c1 - c0))
+        for c in range(n_rows):
+            for j in range(r1 - r0):
+                x_in[c, j] = X[c, r0 + j]
+        rows_times(x_in, mats[b], y_out)
+        for c in range(n_rows):
+            for j in range(c1 - c0):
+                Y[c, c0 + j] = y_out[c, j]
+
+
+@kernel(inline="always")
+def _sleeper_space_products(rail, sup, pad_load, ah_z, prb, n_w, n_probes, work, PY, BY):
+    """PY = Ψᵀ[H b'_z, HΦ_w, −Hβ] and BY = β·[…] on the SLEEPER_SPACE route, b'_z = Φ_Lᵀ p + q with
+    p the pads' load (layout) and q = F_z + M_r â_z. With H = D⁻¹ − D⁻¹Φ_LᵀQΦ_L D⁻¹ (sleeper_space.py),
+    H b'_z = D⁻¹(Φ_Lᵀ s₀ + q) with s₀ = p − Q(W p + Φ_L D⁻¹q), and ψᵀHφ_j = ψᵀD⁻¹φ_j − (Φ_L D⁻¹ψ)ᵀQ(Φ_L D⁻¹φ_j).
+    Leaves in `work` what `_sleeper_space_response` needs once μ is known."""
+    q, Dq, DP, XF, G, Wp, QX, QY, s0, t, yb, rr, buf_in, buf_out = work
+    nz, n2 = q.shape[0], Wp.shape[0]
+    n_h = sup.element.shape[0]
+    for i in range(nz):
+        q[i] = rail.load[i] + rail.mass[i] * ah_z[i]
+    arrow_solve(rail.inv_d, rail.border, rail.inv_schur, rail.hub, q, Dq)
+    for c in range(n_probes):
+        arrow_solve(rail.inv_d, rail.border, rail.inv_schur, rail.hub, prb[c], DP[c])
+    fold_rows(Dq.reshape((1, nz)), rail.fold_index, rail.fold_sign, XF[:1])
+    fold_rows(DP[:n_probes], rail.fold_index, rail.fold_sign, XF[1 : 1 + n_probes])
+    # G[0] = Φ_L D⁻¹q, G[1 + c] = Φ_L D⁻¹ψ_c; Wp = W p
+    _block_times(XF, rail.base_T, rail.blocks, 1 + n_probes, 0, buf_in, buf_out, G)
+    _block_times(pad_load.reshape((1, n2)), rail.W, rail.blocks, 1, 1, buf_in, buf_out, Wp.reshape((1, n2)))
+    for i in range(Wp.shape[0]):
+        QX[0, i] = Wp[i] + G[0, i]
+    for w in range(n_w):
+        for i in range(Wp.shape[0]):
+            QX[1 + w, i] = G[1 + w, i]
+    _block_times(QX, rail.Q, rail.blocks, 1 + n_w, 1, buf_in, buf_out, QY)
+    for i in range(Wp.shape[0]):
+        s0[i] = pad_load[i] - QY[0, i]
+    for c in range(n_probes):
+        PY[c, 0] = _dot(prb[c], Dq) + _dot(G[1 + c], s0)
+        for j in range(n_w):
+            PY[c, 1 + j] = _dot(prb[c], DP[j]) - _dot(G[1 + c], QY[1 + j])
+        for s_ in range(n_h):
+            PY[c, 1 + n_w + s_] = _dot(prb[c], sup.columns[s_])
+    for s_ in range(n_h):
+        BY[s_, 0] = -(_dot(sup.at_sleepers[s_], pad_load) + _dot(sup.columns[s_], q))
+        for j in range(n_w):
+            BY[s_, 1 + j] = -_dot(sup.columns[s_], prb[j])
+        for s2 in range(n_h):
+            BY[s_, 1 + n_w + s2] = sup.cross[s_, s2]
+
+
+@kernel(inline="always")
+def _sleeper_space_response(rail, sup, mu, n_w, prb, work, new_z, ys_new):
+    """The rail's new coordinates and its values at the sleepers (layout) on the SLEEPER_SPACE route:
+    with t = s₀ + Σ_j μ_j Q Φ_L D⁻¹φ_j, new_z = D⁻¹(Φ_Lᵀ t + q − Σ_j μ_j φ_j) − Σ_h μ_h columns_h and
+    Φ_L new_z = W t + Φ_L D⁻¹q − Σ_j μ_j Φ_L D⁻¹φ_j − Σ_h μ_h at_sleepers_h."""
+    q, Dq, DP, XF, G, Wp, QX, QY, s0, t, yb, rr, buf_in, buf_out = work
+    nz, n2 = q.shape[0], Wp.shape[0]
+    n_h = sup.element.shape[0]
+    for i in range(t.shape[0]):
+        acc = s0[i]
+        for j in range(n_w):
+            acc += mu[j] * QY[1 + j, i]
+        t[i] = acc
+    for b in range(2):  # yb = Φ_base,Lᵀ t, block by block
+        r0, r1, c0, c1 = rail.blocks[b, 0], rail.blocks[b, 1], rail.blocks[b, 2], rail.blocks[b, 3]
+        if r1 > r0:
+            matvec(rail.base_T[b], t[c0:c1], yb[r0:r1])
+    for i in range(nz):
+        acc = rail.fold_sign[i] * yb[rail.fold_index[i]] + q[i]
+        for j in range(n_w):
+            acc -= mu[j] * prb[j, i]
+        rr[i] = acc
+    arrow_solve(rail.inv_d, rail.border, rail.inv_schur, rail.hub, rr, new_z)
+    for s_ in range(n_h):
+        m = mu[n_w + s_]
+        for i in range(nz):
+            new_z[i] -= m * sup.columns[s_, i]
+    _block_times(t.reshape((1, n2)), rail.W, rail.blocks, 1, 1, buf_in, buf_out, ys_new.reshape((1, n2)))
+    for i in range(ys_new.shape[0]):
+        acc = ys_new[i] + G[0, i]
+        for j in range(n_w):
+            acc -= mu[j] * G[1 + j, i]
+        for s_ in range(n_h):
+            acc -= mu[n_w + s_] * sup.at_sleepers[s_, i]
+        ys_new[i] = acc
+
+
 @kernel
 def advance_steps(start, stop, stride, rail, fnd, veh, contact, sup, excitation, state, record, blowup_m):
     """March from record row `start` to row `stop` in steps of `stride` rows (stop − start a multiple
@@ -245,6 +374,14 @@ def advance_steps(start, stop, stride, rail, fnd, veh, contact, sup, excitation,
         u_top, vh_top = state.u_p[fnd.ground_layer], state.vh_p[fnd.ground_layer]
     b_s, cvs, q_s, new_s = np.zeros(ns), np.zeros(ns), np.zeros(ns), np.zeros(ns)
     small, rhs, m0 = np.zeros((n_mu, n_mu)), np.zeros(n_mu), np.zeros(n_w)
+    sleeper_space = rail.route == SLEEPER_SPACE
+    nzs, n_base, n2 = (nz, rail.blocks[1, 1], 2 * h) if sleeper_space else (0, 0, 0)
+    n_buf = (1 + 3 * n_w) * max(n_base, n2)
+    rail_work = (
+        np.zeros(nzs), np.zeros(nzs), np.zeros((3 * n_w, nzs)), np.zeros((1 + 3 * n_w, n_base)),
+        np.zeros((1 + 3 * n_w, n2)), np.zeros(n2), np.zeros((1 + n_w, n2)), np.zeros((1 + n_w, n2)),
+        np.zeros(n2), np.zeros(n2), np.zeros(n_base), np.zeros(nzs), np.zeros(n_buf), np.zeros(n_buf),
+    )  # fmt: skip
     work, jac, delta = np.zeros(n_mu), np.zeros((n_mu, n_mu)), np.zeros(n_mu)
     for step in range(start + stride, stop + 1, stride):
         t = step * dt_row
@@ -284,14 +421,15 @@ def advance_steps(start, stop, stride, rail, fnd, veh, contact, sup, excitation,
             k = sup.element[s_]
             e_w[s_] = w_s[k] - w_b[k]
             e_v[s_] = fvh_s[k] - fvh_b[k]
-        for i in range(nz):
-            bz[i] = 0.0
-        for p in range(2):
-            rows_dot_add(rail.maps[p], pad_load[p * h : (p + 1) * h], bz[rail.map_rows[p, 0] : rail.map_rows[p, 1]])
-        for i in range(ne):
-            Xa[0, i] = bz[i] + rail.load[i] + rail.mass[i] * ah_z[i]
-        for i in range(no):
-            Xb[0, i] = bz[ne + i] + rail.load[ne + i] + rail.mass[ne + i] * ah_z[ne + i]
+        if not sleeper_space:
+            for i in range(nz):
+                bz[i] = 0.0
+            for p in range(2):
+                rows_dot_add(rail.maps[p], pad_load[p * h : (p + 1) * h], bz[rail.map_rows[p, 0] : rail.map_rows[p, 1]])
+            for i in range(ne):
+                Xa[0, i] = bz[i] + rail.load[i] + rail.mass[i] * ah_z[i]
+            for i in range(no):
+                Xb[0, i] = bz[ne + i] + rail.load[ne + i] + rail.mass[ne + i] * ah_z[ne + i]
         matvec(veh.damping, vh_s, cvs)
         for i in range(ns):
             b_s[i] = veh.load[i] + veh.mass[i] * ah_s[i] + cvs[i]
@@ -299,22 +437,25 @@ def advance_steps(start, stop, stride, rail, fnd, veh, contact, sup, excitation,
         for w in range(n_w):
             x_now[w] = excitation.x_wheels0[w] + speed * t
         probes(x_now, rail.length, rail.k, rail.probe_pos, prb, contact.derivatives, probe_work)
-        for w in range(n_w):
-            for i in range(ne):
-                Xa[1 + w, i] = prb[w, i]
-            for i in range(no):
-                Xb[1 + w, i] = prb[w, ne + i]
-        symmetric_times(rail.H_even, Xa, Ya)
-        if no > 0:
-            symmetric_times(rail.H_odd, Xb, Yb)
-        for c in range(n_step_col):
-            for i in range(ne):
-                YT[c, i] = Ya[c, i]
-            for i in range(no):
-                YT[c, ne + i] = Yb[c, i]
-        row_dots(prb_used, YT, PY_used)
-        if n_h > 0:
-            row_dots(sup.beta, YT, BY)
+        if sleeper_space:
+            _sleeper_space_products(rail, sup, pad_load, ah_z, prb, n_w, n_probes, rail_work, PY, BY)
+        else:
+            for w in range(n_w):
+                for i in range(ne):
+                    Xa[1 + w, i] = prb[w, i]
+                for i in range(no):
+                    Xb[1 + w, i] = prb[w, ne + i]
+            symmetric_times(rail.H_even, Xa, Ya)
+            if no > 0:
+                symmetric_times(rail.H_odd, Xb, Yb)
+            for c in range(n_step_col):
+                for i in range(ne):
+                    YT[c, i] = Ya[c, i]
+                for i in range(no):
+                    YT[c, ne + i] = Yb[c, i]
+            row_dots(prb_used, YT, PY_used)
+            if n_h > 0:
+                row_dots(sup.beta, YT, BY)
         r, rd, rdd = excitation.r[step], excitation.rd[step], excitation.rdd[step]
         for w in range(n_w):
             m0[w] = k_r[w] * r[w]
@@ -370,19 +511,24 @@ def advance_steps(start, stop, stride, rail, fnd, veh, contact, sup, excitation,
                 acc -= g * mu[j]
             new_s[a_] = acc
         # ---------------- back-substitution, the foundation's answer, Newmark updates, records
-        for i in range(nz):
-            new_z[i] = YT[0, i]
-        for j in range(n_mu):
-            m = mu[j]
+        if sleeper_space:
+            _sleeper_space_response(rail, sup, mu, n_w, prb, rail_work, new_z, ys_new)
+        else:
             for i in range(nz):
-                new_z[i] -= YT[1 + j, i] * m
+                new_z[i] = YT[0, i]
+            for j in range(n_mu):
+                m = mu[j]
+                for i in range(nz):
+                    new_z[i] -= YT[1 + j, i] * m
+            for p in range(2):
+                columns_times(
+                    rail.maps[p], new_z[rail.map_rows[p, 0] : rail.map_rows[p, 1]], ys_new[p * h : (p + 1) * h]
+                )
         for s_ in range(n_h):  # the supports' push on their sleepers and blocks
             p_s = mu[n_w + s_]
             for k in range(2 * h):
                 w_s[k] += p_s * sup.W_s[s_, k]
                 w_b[k] += p_s * sup.W_b[s_, k]
-        for p in range(2):
-            columns_times(rail.maps[p], new_z[rail.map_rows[p, 0] : rail.map_rows[p, 1]], ys_new[p * h : (p + 1) * h])
         advance_foundation(
             fnd.chain, fnd.middle, fnd.coef, ys_new, w_s, w_b, fu_s, fu_b, fvh_s, fvh_b, fah_s, fah_b, ys_vh, c4
         )

@@ -19,8 +19,9 @@ import scipy.linalg as sla
 from . import foundation as fnd
 from .chain import chain_solve_rows, factor_parts, sleeper_compliance
 from .contact_laws import HERTZ, ContactLaw
-from .foundation_layout import FoundationLayout
+from .foundation_layout import MIRROR, FoundationLayout
 from .layer_chain import INV_S_PP, LOAD
+from .sleeper_space import DENSE_H, SLEEPER_SPACE, cheaper_route, fold_columns, sleeper_space_rail
 from .step_loop import ContactOps, FoundationOps, RailOps, SupportOps, VehicleOps
 from .system import System
 from .vehicle import WHEELS
@@ -107,8 +108,8 @@ def _scalar_if_uniform(values: np.ndarray, real: np.ndarray):
 def foundation_operators(
     system: System, dt_s: float, layout: FoundationLayout
 ) -> tuple[FoundationOps, np.ndarray, tuple]:
-    """The foundation's half chains for steps of dt, the condensed rail matrix S_cond, and the
-    factorized chain of S_ff in physical order (chain.factor_parts)."""
+    """The foundation's half chains for steps of dt, K_f = k_p − k_p (S_ff⁻¹)_ss k_p (the foundation as
+    the pads see it, N × N, physical order), and the factorized chain of S_ff (chain.factor_parts)."""
     am, ac = 4.0 / dt_s**2, 2.0 / dt_s
     props = system.sleeper_props
     kp_eff = props.pad_stiffness_N_m + ac * props.pad_damping_N_s_m
@@ -120,12 +121,10 @@ def foundation_operators(
     S_ff[2] = S_ff[2] + am * m_b
     layers = system.layer_couplings
     S_ff = layers.condensed_chain(S_ff, layers.step_matrix(dt_s))  # the layers' nodes eliminated
-    # ---- the rail condensed through the foundation: S_zz − kp Φᵀ (S_ff⁻¹)_ss kp Φ
-    Phi = system.sleeper_basis
+    # ---- the foundation as the pads see it: the rail is condensed to S_zz + Φᵀ K_f Φ
     physical_chain = factor_parts(*S_ff)
     compliance = sleeper_compliance(physical_chain)
-    kPhi = kp_eff[:, None] * Phi
-    S_cond = system.rail_stiffness + am * system.rail_mass + Phi.T @ kPhi - kPhi.T @ compliance @ kPhi
+    K_f = np.diag(kp_eff) - kp_eff[:, None] * compliance * kp_eff[None, :]
     # ---- the half chains
     halves, coupling = layout.chain(S_ff, pad=1.0)
     h = layout.h
@@ -155,7 +154,7 @@ def foundation_operators(
         layers=_layer_elements(layers.step_coefficients(dt_s, system.scenario.run.gravity_m_s2), layout),
         ground_layer=_ground_layer(system),
     )
-    return ops, S_cond, physical_chain
+    return ops, K_f, physical_chain
 
 
 def _layer_elements(coefficients: np.ndarray, layout: FoundationLayout) -> np.ndarray:
@@ -177,24 +176,53 @@ def _ground_layer(system: System) -> int:
     return names.index("under_ballast_mat") if "under_ballast_mat" in names else -1
 
 
-def rail_operators(system: System, S_cond: np.ndarray, layout: FoundationLayout) -> tuple[RailOps, np.ndarray]:
-    """The rail's operators, and H (natural order) for the hanging supports' columns."""
+def rail_operators(
+    system: System, dt_s: float, K_f: np.ndarray, layout: FoundationLayout, route: int
+) -> tuple[RailOps, callable]:
+    """The rail's operators on `route` (sleeper_space.DENSE_H or SLEEPER_SPACE), and X ↦ H X (natural
+    order) for the hanging supports' columns."""
     rail = system.scenario.rail
-    H = sla.cho_solve(sla.cho_factor(S_cond), np.eye(system.n_rail))
+    D = system.rail_stiffness + (4.0 / dt_s**2) * system.rail_mass
+    Phi = system.sleeper_basis
+    n_z = system.n_rail
+    empty1, empty2 = np.zeros(0), np.zeros((0, 0))
+    common = {
+        "mass": np.diag(system.rail_mass),
+        "load": system.gravity_load[system.rail],
+        "length": float(rail.length_m),
+        "k": int(rail.n_harmonics),
+    }
+    if route == SLEEPER_SPACE:
+        ss = sleeper_space_rail(D, Phi, K_f, layout)
+        order = np.arange(n_z)
+        ops = RailOps(
+            route=SLEEPER_SPACE, H_even=empty2, H_odd=empty2, order=order, probe_pos=order,
+            mass=np.ascontiguousarray(common["mass"]), load=np.ascontiguousarray(common["load"]),
+            maps=(empty2, empty2), map_rows=np.zeros((2, 2), dtype=np.int64), length=common["length"], k=common["k"],
+            inv_d=ss.arrow.inv_d, border=ss.arrow.border, inv_schur=float(ss.arrow.inv_schur), hub=int(ss.arrow.hub),
+            fold_index=ss.fold.index, fold_sign=ss.fold.sign, blocks=ss.blocks, base_T=ss.base_T, W=ss.W, Q=ss.Q,
+        )  # fmt: skip
+        return ops, ss.times_H
+    S_cond = D + Phi.T @ K_f @ Phi
+    H = sla.cho_solve(sla.cho_factor(S_cond), np.eye(n_z))
     (H_even, H_odd), order = split_by_symmetry(0.5 * (H + H.T), rail.n_harmonics)
-    maps, map_rows = sleeper_maps(layout.to_layout(system.sleeper_basis.T), order, H_even.shape[0])
-    return RailOps(
-        H_even=H_even,
-        H_odd=H_odd,
-        order=order,
-        probe_pos=np.argsort(order),
-        mass=np.ascontiguousarray(np.diag(system.rail_mass)[order]),
-        load=np.ascontiguousarray(system.gravity_load[system.rail][order]),
-        maps=maps,
-        map_rows=map_rows,
-        length=float(rail.length_m),
-        k=int(rail.n_harmonics),
-    ), H
+    maps, map_rows = sleeper_maps(layout.to_layout(Phi.T), order, H_even.shape[0])
+    ops = RailOps(
+        route=DENSE_H, H_even=H_even, H_odd=H_odd, order=order, probe_pos=np.argsort(order),
+        mass=np.ascontiguousarray(common["mass"][order]), load=np.ascontiguousarray(common["load"][order]),
+        maps=maps, map_rows=map_rows, length=common["length"], k=common["k"],
+        inv_d=empty1, border=empty1, inv_schur=0.0, hub=0, fold_index=np.zeros(0, dtype=np.int64),
+        fold_sign=empty1, blocks=np.zeros((2, 4), dtype=np.int64), base_T=(empty2, empty2), W=(empty2, empty2),
+        Q=(empty2, empty2),
+    )  # fmt: skip
+    return ops, lambda X: H @ X
+
+
+def choose_rail_route(system: System, layout: FoundationLayout, law: ContactLaw) -> int:
+    """The cheaper of the two routes for this track (sleeper_space.cheaper_route)."""
+    n_base = fold_columns(system.sleeper_basis).base.shape[1]
+    symmetric = layout.kind == MIRROR and system.sleeper_props.is_mirror_symmetric()
+    return cheaper_route(system.n_rail, system.n_sleepers, n_base, symmetric, len(WHEELS), law.rigid)
 
 
 def vehicle_and_contact_operators(system: System, dt_s: float, law: ContactLaw) -> tuple[VehicleOps, ContactOps]:
@@ -259,10 +287,10 @@ def vehicle_and_contact_operators(system: System, dt_s: float, law: ContactLaw) 
 
 
 def support_operators(
-    system: System, dt_s: float, layout: FoundationLayout, chain: tuple, H: np.ndarray, order: np.ndarray
+    system: System, dt_s: float, layout: FoundationLayout, chain: tuple, times_H, order: np.ndarray
 ) -> SupportOps:
     """The hanging sleepers' supports (step_loop.SupportOps) from the factorized chain S_ff (physical
-    order) and the condensed rail's H."""
+    order) and the condensed rail's X ↦ H X."""
     hanging, n, n_z = system.hanging, system.n_sleepers, system.n_rail
     d = system.hanging_vectors[:, system.foundation]  # the unit pairs on [sleepers, blocks]
     W = chain_solve_rows(chain, d) if hanging.n else np.zeros((0, 2 * n))
@@ -270,13 +298,18 @@ def support_operators(
     kp_eff = props.pad_stiffness_N_m + (2.0 / dt_s) * props.pad_damping_N_s_m
     beta = (W[:, :n] * kp_eff) @ system.sleeper_basis  # (n_h, n_z) natural order
     element = np.array([int(np.flatnonzero(layout.element_index == j)[0]) for j in hanging.index], dtype=np.int64)
+    columns = -times_H(beta.T).T.reshape(hanging.n, n_z)  # −H β_h, natural order
     in_layout = [layout.to_layout(W[:, p * n : (p + 1) * n]).reshape(hanging.n, 2 * layout.h) for p in range(2)]
     return SupportOps(
         element=element,
         W_s=np.ascontiguousarray(in_layout[0]),
         W_b=np.ascontiguousarray(in_layout[1]),
         beta=np.ascontiguousarray(beta[:, order]),
-        columns=np.ascontiguousarray(-(beta @ H)[:, order]).reshape(hanging.n, n_z),
+        columns=np.ascontiguousarray(columns[:, order]),
+        at_sleepers=np.ascontiguousarray(
+            layout.to_layout(columns @ system.sleeper_basis.T).reshape(hanging.n, 2 * layout.h)
+        ),
+        cross=np.ascontiguousarray(beta @ columns.T),
         C=np.ascontiguousarray(d @ W.T),
         k_eff=hanging.stiffness_N_m + (2.0 / dt_s) * hanging.damping_N_s_m,
         k_gap=hanging.stiffness_N_m * hanging.gap_m,
@@ -284,13 +317,15 @@ def support_operators(
     )
 
 
-def build_stepper(system: System, dt_s: float, law: ContactLaw) -> Stepper:
-    """Precompute the operators of steps of `dt_s` with the contact law `law`."""
+def build_stepper(system: System, dt_s: float, law: ContactLaw, rail_route: int | None = None) -> Stepper:
+    """Precompute the operators of steps of `dt_s` with the contact law `law`, the rail on `rail_route`
+    (sleeper_space.DENSE_H or SLEEPER_SPACE; default: the cheaper for this track)."""
     mirror = system.sleeper_props.is_mirror_symmetric() and system.hanging.n == 0
     layout = FoundationLayout.for_track(mirror, system.n_sleepers)
-    foundation, S_cond, chain = foundation_operators(system, dt_s, layout)
-    rail, H = rail_operators(system, S_cond, layout)
-    supports = support_operators(system, dt_s, layout, chain, H, rail.order)
+    route = choose_rail_route(system, layout, law) if rail_route is None else rail_route
+    foundation, K_f, chain = foundation_operators(system, dt_s, layout)
+    rail, times_H = rail_operators(system, dt_s, K_f, layout, route)
+    supports = support_operators(system, dt_s, layout, chain, times_H, rail.order)
     vehicle, contact = vehicle_and_contact_operators(system, dt_s, law)
     return Stepper(
         law=law,

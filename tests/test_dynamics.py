@@ -13,6 +13,7 @@ from vti.model import foundation as fnd
 from vti.model.contact_laws import contact_law
 from vti.model.foundation_layout import MIRROR, TWISTED
 from vti.model.simulate import initial_state
+from vti.model.sleeper_space import DENSE_H, SLEEPER_SPACE
 from vti.model.stepping import build_stepper
 from vti.model.track import Zone
 
@@ -44,8 +45,8 @@ SOFT_MAT = Zone(20.0, 23.0, {"under_ballast_mat_factor": 0.3, "under_sleeper_pad
     ],
 )  # fmt: skip
 def test_structured_stepper_equals_dense_reference_newmark(model, name, length_m, spacing_m, zones, route, layers):
-    """Two routes through the same equations: the condensed stepper on the foundation's two half
-    chains and textbook dense Newmark. 149 sleepers make the middle one its own mirror image; 0.65 m
+    """Three routes through the same equations: the condensed stepper on the foundation's two half
+    chains, with the rail's H dense or in sleeper space (sleeper_space.py), and textbook dense Newmark. 149 sleepers make the middle one its own mirror image; 0.65 m
     sleepers do not fill the rail symmetrically, so the rail's even/odd split is not used; a soft
     spot or a transition breaks the mirror symmetry, so the chain is solved twisted; two mirrored
     soft spots keep it (per-sleeper coefficients on the mirror route); the default preset (k = 150)
@@ -69,9 +70,16 @@ def test_structured_stepper_equals_dense_reference_newmark(model, name, length_m
     s = dataclasses.replace(s, zones=zones)
     system = build_system(s)
     assert build_stepper(system, 1e-3, contact_law(model)).layout.kind == route
-    fast = integrate(s, system=system)
     n = 40 if name == "converged" else 120
-    _, force, coords = dense_newmark(s, fast.dt_s, n)
+    dense = None
+    for rail_route in (DENSE_H, SLEEPER_SPACE):
+        fast = integrate(s, system=system, rail_route=rail_route)
+        dense = dense or dense_newmark(s, fast.dt_s, n)
+        _agrees_with_dense_reference(system, fast, dense, n)
+
+
+def _agrees_with_dense_reference(system, fast, dense, n):
+    _, force, coords = dense
     assert np.abs(fast.contact_force_N[: n + 1] - force).max() <= 1e-8 * np.abs(force).max()
     assert (
         np.abs(fast.rail_coords[: n + 1] - coords[:, system.rail]).max() <= 1e-8 * np.abs(coords[:, system.rail]).max()

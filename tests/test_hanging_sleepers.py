@@ -7,7 +7,8 @@ import pytest
 from dense_reference import dense_newmark
 
 from vti.cli import build_parser, scenario_from_args
-from vti.model import ParameterError, build_system, preset, simulate, static_solution
+from vti.model import ParameterError, build_system, integrate, preset, simulate, static_solution
+from vti.model.sleeper_space import DENSE_H, SLEEPER_SPACE
 from vti.model.track import HangingSleeper
 
 
@@ -31,18 +32,21 @@ def test_hanging_supports_on_the_fast_route_equal_an_active_set_on_dense_matrice
     )  # fmt: skip
     x = _front_wheel_x_m(base)
     s = dataclasses.replace(base, hanging_sleepers=(HangingSleeper(x + 0.5, 1.0), HangingSleeper(x + 1.1, 0.5)))
-    fast = simulate(s)
     n = 120
-    _, force, coords, supports = dense_newmark(s, fast.dt_s, n, with_supports=True)
-    closed = supports > 0
-    assert closed.any() and not closed.all()  # the gaps do open and close
-    assert np.abs(fast.contact_force_N[: n + 1] - force).max() <= 1e-8 * np.abs(force).max()
-    assert np.abs(fast.hanging_support_force_N[: n + 1] - supports).max() <= 1e-8 * np.abs(supports).max()
     system = build_system(s)
-    assert (
-        np.abs(fast.sleeper_m[: n + 1] - coords[:, system.sleepers]).max()
-        <= 1e-8 * np.abs(coords[:, system.sleepers]).max()
-    )
+    dense = None
+    for rail_route in (DENSE_H, SLEEPER_SPACE):  # both ways of applying the rail's H (sleeper_space.py)
+        fast = integrate(s, system=system, rail_route=rail_route)
+        dense = dense or dense_newmark(s, fast.dt_s, n, with_supports=True)
+        _, force, coords, supports = dense
+        closed = supports > 0
+        assert closed.any() and not closed.all()  # the gaps do open and close
+        assert np.abs(fast.contact_force_N[: n + 1] - force).max() <= 1e-8 * np.abs(force).max()
+        assert np.abs(fast.hanging_support_force_N[: n + 1] - supports).max() <= 1e-8 * np.abs(supports).max()
+        assert (
+            np.abs(fast.sleeper_m[: n + 1] - coords[:, system.sleepers]).max()
+            <= 1e-8 * np.abs(coords[:, system.sleepers]).max()
+        )
 
 
 @pytest.mark.parametrize("model", [1, "hertz"])

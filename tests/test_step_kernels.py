@@ -15,6 +15,7 @@ from vti.model import step_kernels as sk
 from vti.model.contact_laws import HERTZ, LINEAR, SPRING, contact_force, zhai_flexibility_m_N23
 from vti.model.foundation_layout import MIRROR, TWISTED, FoundationLayout
 from vti.model.rail_basis import rail_basis
+from vti.model.sleeper_space import Arrow
 from vti.model.step_loop import _solve_contacts
 from vti.model.stepping import build_stepper
 from vti.model.track import Zone
@@ -58,6 +59,38 @@ def test_small_products_equal_numpy(n):
     expected = acc + AT @ x
     sk.rows_dot_add(AT, x, acc)
     assert np.allclose(acc, expected)
+
+
+def test_general_rows_times_equals_numpy():
+    for n in (5, 40):  # below and above the BLAS threshold
+        A = RNG.standard_normal((n + 2, n))
+        XT = RNG.standard_normal((5, n + 2))
+        YT = np.zeros((5, n))
+        sk.rows_times(XT, A, YT)
+        assert np.allclose(YT, XT @ A)
+
+
+def test_arrow_solve_equals_a_dense_solve():
+    """D diagonal but for its hub row and column (the rail's f coupled to the sines)."""
+    n, hub = 9, 1
+    D = np.diag(RNG.uniform(2.0, 3.0, n))
+    D[hub, 2:6] = D[2:6, hub] = RNG.uniform(-0.5, 0.5, 4)
+    arrow = Arrow.of(D, hub)
+    x = RNG.standard_normal(n)
+    y = np.zeros(n)
+    sk.arrow_solve(arrow.inv_d, arrow.border, arrow.inv_schur, arrow.hub, x, y)
+    assert np.allclose(y, np.linalg.solve(D, x), rtol=1e-13, atol=0)
+    assert np.allclose(arrow.solve(np.column_stack([x, 2 * x])), np.linalg.solve(D, np.column_stack([x, 2 * x])))
+
+
+def test_fold_rows_is_the_signed_gather_of_the_fold():
+    index, sign = np.array([0, 2, 1, 2, 0]), np.array([1.0, -1.0, 1.0, 1.0, 0.0])
+    F = np.zeros((3, 5))
+    F[index, np.arange(5)] = sign
+    X = RNG.standard_normal((2, 5))
+    XF = np.full((2, 3), 7.0)
+    sk.fold_rows(X, index, sign, XF)
+    assert np.allclose(XF, X @ F.T)
 
 
 def test_small_solve_equals_numpy_with_pivoting():
@@ -184,22 +217,26 @@ def test_newton_contact_solve_satisfies_the_hertz_law_and_unilateral_contact():
 
 
 def test_uncompiled_loop_equals_the_compiled_one_on_a_tiny_system():
-    """The loop's Python source itself (NUMBA_DISABLE_JIT=1), for coverage and as a third route."""
+    """The loop's Python source itself (NUMBA_DISABLE_JIT=1), for coverage and as a third route, with the
+    rail on both of its routes (sleeper_space.py)."""
     script = (
         "import json, dataclasses; from vti.model import preset, simulate; from vti.model.track import Zone\n"
         "s = preset('paper', {'rail.length_m': 30.0, 'rail.n_harmonics': 3, 'run.start_position_m': 14.0,"
         " 'run.travel_m': 0.3, 'run.speed_kmh': 60, 'flat.first_impact_m': 0.05, 'vehicle.car_to_front_bogie_m': 6.0,"
         " 'vehicle.car_to_rear_bogie_m': 6.0})\n"
         "s = dataclasses.replace(s, zones=(Zone(10, 12, {'subgrade_factor': 0.5}),))\n"
-        "r = simulate(s); print(json.dumps(r.contact_force_N.tolist()))\n"
+        "from vti.model import integrate; from vti.model.sleeper_space import DENSE_H, SLEEPER_SPACE\n"
+        "r = [integrate(s, rail_route=route).contact_force_N.tolist() for route in (DENSE_H, SLEEPER_SPACE)]\n"
+        "print(json.dumps(r))\n"
     )
     env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
     plain = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=env, timeout=600)
     assert plain.returncode == 0, plain.stderr[-2000:]
     compiled = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=600)
     a, b = (np.array(json.loads(p.stdout.strip().splitlines()[-1])) for p in (plain, compiled))
-    assert a.shape == b.shape and a.shape[0] > 10
+    assert a.shape == b.shape and a.shape[1] > 10  # (route, step, wheel)
     assert np.allclose(a, b, rtol=1e-9, atol=1e-6)
+    assert np.allclose(a[0], a[1], rtol=1e-9, atol=1e-6)
 
 
 @pytest.mark.parametrize("g0_support", [3e4, -3e4])

@@ -13,7 +13,7 @@ replays the solved history.
   Secondary springs K_s2, C_s2 join car and bogies, primary springs K_s1, C_s1 bogies and wheels.
 - **Rail**: an Euler–Bernoulli beam written as y_r(x, t) = φ(x)ᵀ z(t) with 2 + 2k global
   functions φ = [1, f(x), sin κₙx, cos κₙx], κₙ = 2πn/l. The control **k** sets how fine the
-  rail can bend: the shortest wavelength is l/k (0.6 m at k = 150, the sleeper spacing).
+  rail can bend: the shortest wavelength is l/k (0.3 m at k = 300, half the sleeper spacing).
 - **Track**, one set per sleeper (N = 150, every 0.6 m): rail pad K_p, C_p → half sleeper M_s →
   ballast K_b, C_b → ballast block M_bl → subgrade K_sg, C_sg → ground; neighbouring blocks are
   tied by shear springs K_sh, C_sh.
@@ -31,7 +31,7 @@ replays the solved history.
 - **Foundation stiffness ×** scales K_b and K_sg together (soft or stiff ground); the
   Advanced folder scales pad, ballast, subgrade and shear stiffness one by one
   (ballast and subgrade multiply with the foundation factor).
-- **Preset**: *paper* is Table 1 with k = 10; *converged* is the same track with k = 150.
+- **Preset**: *paper* is Table 1 with k = 10; *converged* is the same track with k = 300.
 - **Model**: 1, 2, or both (both solves twice and compares them in the charts).
 
 ### The picture

@@ -44,13 +44,15 @@ ROUGHNESS_CHOICES = (  # the same, in words (assets/roughness: FRA class 1 is th
     "ISO 3095 limit: smoother still (noise tests)",
 )
 WHEEL_CHOICES = ("1", "2", "3", "4")
+DEFAULT_PRESET = "converged"
+DEFAULT_K = load_preset(DEFAULT_PRESET).scenario.rail.n_harmonics  # the preset's own k, one place for it
 
 
 @dataclass(frozen=True)
 class ControlValues:
     """Everything the user can set, in the units shown in the page."""
 
-    preset: str = "converged"
+    preset: str = DEFAULT_PRESET
     speed_kmh: float = 36.0
     flat_depth_mm: float = 1.0
     flat_wheel: int = 1
@@ -62,7 +64,7 @@ class ControlValues:
     roughness: str = "none"
     seed: int = 0
     model: str = "hertz"  # a key of MODELS_OF_KEY: "hertz", "1", "2", "both" (1 and 2) or "all"
-    n_harmonics: int = 150  # k
+    n_harmonics: int = DEFAULT_K  # k
     package: str = "ballasted"  # a track-support package (assets/packages/)
     versus_package: str = "none"  # a second package to compare what reaches the ground with
     soft_spot_x_m: float = 0.0  # centre of a 6 m soft spot (0: none)
@@ -194,7 +196,7 @@ class ControlPanel:
                 "Preset",
                 tuple(preset_names()),
                 initial_value=initial.preset,
-                hint="paper: Table 1 with k = 10; converged: k = 150.",
+                hint=f"paper: Table 1 with k = 10; converged: k = {DEFAULT_K}.",
             )
             self.gui_k = gui.add_number(
                 "k (rail harmonics)",
@@ -331,7 +333,7 @@ class ControlPanel:
                 callback(event)
 
     def _preset_changed(self, event) -> None:
-        """Choosing a preset also chooses its k (paper: 10, converged: 150); the user may then edit k."""
+        """Choosing a preset also chooses its k (paper: 10, converged: 300); the user may then edit k."""
         if event.client is None:
             return
         try:

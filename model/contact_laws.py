@@ -40,6 +40,27 @@ def contact_force(code, g, flexibility):
     return g, 1.0
 
 
+def hertz_in_series(compression_m, flexibility, series_m_N: float):
+    """(P, dP/dδ) of Hertz contact in series with a linear flexibility c: P = ((δ − c P)/G)^{3/2} for
+    δ > 0 (Newton's method per contact, numpy), dP/dδ = k_t/(1 + c k_t) with k_t Hertz's tangent."""
+    import numpy as np
+
+    d = np.maximum(np.asarray(compression_m, dtype=float), 0.0)
+    force = (d / flexibility) ** 1.5
+    for _ in range(50):
+        if series_m_N == 0.0:
+            break
+        e = np.maximum(d - series_m_N * force, 0.0)
+        k_t = 1.5 * np.sqrt(e / flexibility) / flexibility
+        step = ((e / flexibility) ** 1.5 - force) / (1.0 + series_m_N * k_t)
+        force = force + step
+        if np.abs(step).max(initial=0.0) <= 1e-13 * max(1.0, np.abs(force).max(initial=0.0)):
+            break
+    e = np.maximum(d - series_m_N * force, 0.0)
+    k_t = 1.5 * np.sqrt(e / flexibility) / flexibility
+    return force, k_t / (1.0 + series_m_N * k_t)
+
+
 def zhai_flexibility_m_N23(radius_m: float) -> float:
     """Zhai's Hertz coefficient G = 4.57·R^−0.149·10⁻⁸ m/N^{2/3} of a new conical tread, R in m."""
     return 4.57e-8 * radius_m**-0.149
@@ -60,14 +81,20 @@ class ContactLaw:
         g = vehicle.hertz_flexibility_m_N23
         return zhai_flexibility_m_N23(vehicle.wheel_radius_m) if g is None else g
 
-    def static_force_N(self, compression_m, vehicle):
-        """Contact forces of compressions δ [m] (non-rigid laws)."""
+    def static_force_N(self, compression_m, vehicle, series_m_N: float = 0.0):
+        """Contact forces of compressions δ [m] (non-rigid laws); for Hertz with a flexibility
+        `series_m_N` in series (the rail's truncated harmonics, `residual_flexibility_m_N`)."""
         if self.code == HERTZ:
-            import numpy as np
-
-            d = np.maximum(np.asarray(compression_m, dtype=float), 0.0)
-            return (d / self.flexibility(vehicle)) ** 1.5
+            return hertz_in_series(compression_m, self.flexibility(vehicle), series_m_N)[0]
         return vehicle.contact_stiffness_N_m * compression_m
+
+    def series_flexibility_m_N(self, rail, n_sleepers: int) -> float:
+        """The rail's truncated harmonics in series with the contact: for Hertz, whose stiffness
+        (≈ 1.4 GN/m) they soften by ~0.2 % at k = 300; Model 1's spring is 35 times softer (< 0.01 %),
+        Model 2 has no compliance to put them in series with."""
+        from .rail_matrices import residual_flexibility_m_N
+
+        return residual_flexibility_m_N(rail, n_sleepers) if self.code == HERTZ else 0.0
 
 
 SPRING = ContactLaw(1, LINEAR, False, "Model 1 (contact spring)")

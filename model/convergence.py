@@ -42,21 +42,25 @@ def a_priori_error(result) -> dict:
 
 
 def _extremes(result) -> tuple[float, float, float]:
-    force = result.contact_force_N
     static = float(np.mean(result.static_contact_force_N))
-    return float(force.max()), float(force.min()), static
+    return float(result.contact_force_peak_N().max()), float(result.contact_force_lowest_N().min()), static
 
 
-def check_convergence(scenario: Scenario, result, simulate) -> dict:
-    """Rerun at dt/2 and at 2k; the differences of the peak and minimum contact force / static load."""
+def check_convergence(scenario: Scenario, result) -> dict:
+    """Rerun with every step halved and at 2k; the differences of the peak and minimum contact force /
+    static load. An automatic step keeps its schedule (step_schedule.py): the fine, long and impact
+    steps are all halved, and the 2k rerun takes the same steps as `result`."""
+    from .simulate import integrate  # simulate imports this module's a-priori estimate
+
     peak, low, static = _extremes(result)
+    given = scenario.run.dt_s is not None
     checks = {
-        "half_dt": scenario.with_overrides({"run.dt_s": result.dt_s / 2}),
-        "double_k": scenario.with_overrides({"run.dt_s": result.dt_s, "rail.n_harmonics": 2 * scenario.rail.n_harmonics}),
-    }  # fmt: skip
-    out = {"method": "measured: reruns at dt/2 and at 2k (differences relative to the static wheel load)"}
-    for name, refined in checks.items():
-        other = simulate(refined)
+        "half_dt": (scenario.with_overrides({"run.dt_s": result.dt_s / 2}) if given else scenario, 1 if given else 2),
+        "double_k": (scenario.with_overrides({"rail.n_harmonics": 2 * scenario.rail.n_harmonics}), 1),
+    }
+    out = {"method": "measured: reruns with the steps halved and at 2k (differences relative to the static wheel load)"}
+    for name, (refined, refine) in checks.items():
+        other = integrate(refined, refine=refine)
         peak_r, low_r, _ = _extremes(other)
         out[name] = {
             "dt_s": float(other.dt_s),

@@ -66,3 +66,18 @@ def rail_weight_load(rail: Rail, gravity_m_s2: float) -> np.ndarray:
     load = np.zeros(rail.n_coords)
     load[0] = -rail.mass_per_length_kg_m * gravity_m_s2 * rail.length_m
     return load
+
+
+def residual_flexibility_m_N(rail: Rail, n_sleepers: int) -> float:
+    """The static flexibility the truncated harmonics n > k add under a point load, with k resolving
+    the sleeper spacing (k ≥ N = l/l_s; else 0: below that the foundation stiffens those harmonics).
+
+    Up there the pads and the inertia are negligible against EI κ_n⁴, so each pair sin, cos adds
+    (sin² + cos²)/(EI κ_n⁴ l/2) wherever the load is: Σ_{n>k} = (2/(EI l)) (l/2π)⁴ ζ(4, k + 1).
+    docs/model.md, "Resolution"."""
+    from scipy.special import zeta
+
+    l, k = rail.length_m, rail.n_harmonics
+    if k < n_sleepers:
+        return 0.0
+    return float(2.0 / (rail.bending_stiffness_N_m2 * l) * (l / (2 * np.pi)) ** 4 * zeta(4, k + 1))

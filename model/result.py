@@ -34,7 +34,8 @@ _ARRAYS = (
     "irregularity_m",
     "static_contact_force_N",
 )
-_OPTIONAL_ARRAYS = ("hanging_support_force_N",)  # absent from files of older versions
+# absent from files of older versions
+_OPTIONAL_ARRAYS = ("hanging_support_force_N", "contact_force_step_max_N", "contact_force_step_min_N")
 # Shape of each array: t time samples, z rail coordinates, n sleepers (checked before loading).
 _SHAPES = {
     "t_s": "t",
@@ -50,6 +51,8 @@ _SHAPES = {
     "irregularity_m": "t,4",
     "static_contact_force_N": "4",
     "hanging_support_force_N": "t,h",
+    "contact_force_step_max_N": "t,4",
+    "contact_force_step_min_N": "t,4",
 }
 
 
@@ -101,6 +104,10 @@ class Result:
     ``subgrade_force_N`` (n_t, N; force each ballast block sends into the subgrade, downward
     push positive); ``x_sleepers_m`` (N,); ``static_contact_force_N`` (4,) at the start position;
     ``hanging_support_force_N`` (n_t, n_h): each hanging sleeper's support force (upward on it).
+    ``contact_force_step_max_N``, ``contact_force_step_min_N`` (n_t, 4): the largest and smallest
+    contact force over the time steps that end after the previous sample and by this one. Over an
+    impact the run takes several steps per sample (step_schedule.py) and the force peaks between
+    samples: these give the peak and the minimum at the integration's resolution.
     Displacements are upward positive from the unloaded, weightless geometry (docs/model.md).
     """
 
@@ -122,6 +129,22 @@ class Result:
     wall_time_s: float = 0.0
     info: dict = field(default_factory=dict)
     hanging_support_force_N: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))  # (n_t, n_h)
+    contact_force_step_max_N: np.ndarray | None = None  # (n_t, 4); None: contact_force_N (older files)
+    contact_force_step_min_N: np.ndarray | None = None
+
+    def __post_init__(self):
+        if self.contact_force_step_max_N is None:
+            self.contact_force_step_max_N = self.contact_force_N
+        if self.contact_force_step_min_N is None:
+            self.contact_force_step_min_N = self.contact_force_N
+
+    def contact_force_peak_N(self) -> np.ndarray:
+        """(4,) each wheel's largest contact force over the run, at the integration's resolution."""
+        return self.contact_force_step_max_N.max(axis=0)
+
+    def contact_force_lowest_N(self) -> np.ndarray:
+        """(4,) each wheel's smallest contact force over the run, at the integration's resolution."""
+        return self.contact_force_step_min_N.min(axis=0)
 
     # ------------------------------------------------------------------ derived quantities
     def rail_deflection(self, x_m, time_index=None) -> np.ndarray:
@@ -229,7 +252,8 @@ class Result:
         hanging sleepers, ``hanging_support_force_peak_N`` and ``hanging_gap_closed_fraction`` give
         each one's largest support force and the share of the run its gap was closed. ``dt_s`` is
         the record's (and the fine) step; a two-rate run (step_schedule.py) also gives the long step
-        it takes away from the flat, ``coarse_dt_s`` (null otherwise), and ``time_steps_taken``.
+        it takes away from the flat, ``coarse_dt_s`` (null otherwise), the finer step it takes over
+        each impact, ``impact_dt_s`` (null without), and ``time_steps_taken``.
         """
         loss = self.contact_loss_intervals()
         run, flat, roughness = self.scenario.run, self.scenario.flat, self.scenario.roughness
@@ -247,8 +271,8 @@ class Result:
             "flat_shape": flat.shape,
             "roughness_profile": roughness.profile,
             "roughness_seed": roughness.seed,
-            "contact_force_peak_N": [float(v) for v in self.contact_force_N.max(axis=0)],
-            "contact_force_min_N": [float(v) for v in self.contact_force_N.min(axis=0)],
+            "contact_force_peak_N": [float(v) for v in self.contact_force_peak_N()],
+            "contact_force_min_N": [float(v) for v in self.contact_force_lowest_N()],
             "static_contact_force_N": [float(v) for v in self.static_contact_force_N],
             "rail_displacement_min_m": self.rail_displacement_min_m(),
             "sleeper_displacement_max_m": float(np.abs(sleepers).max()),
@@ -261,6 +285,7 @@ class Result:
             "steps": int(self.steps),
             "dt_s": float(self.dt_s),
             "coarse_dt_s": self.info.get("coarse_dt_s"),
+            "impact_dt_s": self.info.get("impact_dt_s"),
             "time_steps_taken": int(self.info.get("time_steps_taken", self.steps)),
             "estimated_error": self.info.get("estimated_error") or a_priori_error(self),
             "wall_time_s": float(self.wall_time_s),

@@ -5,13 +5,14 @@
 
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
 
 from . import contact
 from . import foundation as fnd
-from .contact_laws import contact_law
+from .contact_laws import HERTZ, contact_law
 from .errors import DivergenceError, ParameterError
 from .irregularity import flat_drop_m, rail_profile, wheel_irregularities
 from .parameters import Scenario
@@ -19,10 +20,10 @@ from .result import Result
 from .static import static_solution
 from .step_kernels import to_predictors
 from .step_loop import DIVERGED, NO_CONTACT_CONVERGENCE, OK, Excitation, LoopState, Record, advance_steps
-from .step_schedule import Segment, convert_predictors, step_schedule
+from .step_schedule import IMPACT_CONTACT_PERIODS, RING_CONTACT_PERIODS, Segment, convert_predictors, step_schedule
 from .stepping import Stepper, build_stepper
 from .system import System, build_system, check_fits_in_memory
-from .timestep import checked_time_step, contact_period_s
+from .timestep import checked_time_step, contact_period_s, impact_substeps
 from .vehicle import WHEELS, wheel_positions
 
 PROGRESS_CHUNKS = 100  # a run with a progress callback reports about this many times
@@ -127,18 +128,19 @@ def _march(
     predictors where the step changes; each in one call, or in about `reports` chunks that report
     `progress`."""
     chunk = n_steps if progress is None else max(1, -(-n_steps // reports))
-    stride_now = plan[0].stride
+    key_now = (plan[0].stride, plan[0].substeps)
     for segment in plan:
-        stepper = steppers[segment.stride]
-        if segment.stride != stride_now:
-            _change_step(system, steppers[stride_now], stepper, state)
-            stride_now = segment.stride
+        key = (segment.stride, segment.substeps)
+        stepper = steppers[key]
+        if key != key_now:
+            _change_step(system, steppers[key_now], stepper, state)
+            key_now = key
         done = segment.start
         while done < segment.stop:
             stop = min(segment.stop, done + max(segment.stride, chunk // segment.stride * segment.stride))
-            last, status = advance_steps(done, stop, segment.stride, stepper.rail, stepper.foundation, stepper.vehicle,
-                                         stepper.contact, stepper.supports, excitation, state, record,
-                                         BLOWUP_RAIL_M)  # fmt: skip
+            last, status = advance_steps(done, stop, segment.stride, segment.substeps, stepper.rail,
+                                         stepper.foundation, stepper.vehicle, stepper.contact, stepper.supports,
+                                         excitation, state, record, BLOWUP_RAIL_M)  # fmt: skip
             if progress is not None:
                 progress(last, n_steps)
             if status != OK:
@@ -162,10 +164,10 @@ def _change_step(system: System, old: Stepper, new: Stepper, state: LoopState) -
     state.ys_vh[...] += (2 / new.dt_s - 2 / old.dt_s) * _rail_at_sleepers(system, new.layout, u_natural)
 
 
-def _contact_lost_on_long_steps(plan, contact_force_N: np.ndarray) -> bool:
-    """Whether a wheel's contact force reached 0 (or below) on a row that a long step reached."""
+def _contact_lost_where(plan, lowest_force_N: np.ndarray, where) -> bool:
+    """Whether a wheel's contact force reached 0 (or below) on a row of a segment `where` holds for."""
     for segment in plan:
-        if segment.stride > 1 and (contact_force_N[segment.start + 1 : segment.stop + 1] <= 0).any():
+        if where(segment) and (lowest_force_N[segment.start + 1 : segment.stop + 1] <= 0).any():
             return True
     return False
 
@@ -178,17 +180,25 @@ def integrate(
     progress=None,
     progress_reports: int = PROGRESS_CHUNKS,
     rail_route: int | None = None,
+    refine: int = 1,
+    long_steps: bool = True,
+    impact_periods: float = IMPACT_CONTACT_PERIODS,
 ) -> Result:
     """March the scenario from its static start (or from `state0` = (u, v, a), full coordinates).
 
     `progress(steps_done, n_steps)`, if given, is called from this thread as the run advances, about
     `progress_reports` times and at each stage of the set-up (an exception it raises ends the run).
+    `rail_route` forces the rail's route (sleeper_space.py; the tests take both); `refine` divides
+    every automatic step, fine, long and impact, by that factor (convergence.check_convergence);
+    `long_steps=False` keeps the automatic fine and impact steps but takes no long ones (with `dt_s`
+    given: that record step); `impact_periods` is how long the impact's substeps go on after each
+    passage of the flat, in contact periods (inf: to the end of the run).
     """
     wall0 = time.perf_counter()
     system = system or build_system(scenario)
     run, model = scenario.run, scenario.run.model
     law = contact_law(model)
-    dt = dt_s if dt_s is not None else checked_time_step(scenario)
+    dt = dt_s if dt_s is not None else checked_time_step(scenario) / refine
     # a whole number of steps covers the run exactly (dt shrinks by less than one part in n_steps)
     n_steps = max(1, int(np.ceil(run.duration_s / dt - 1e-9)))
     dt = run.duration_s / n_steps
@@ -214,17 +224,31 @@ def integrate(
     else:
         u, v, a = (np.array(s, dtype=float) for s in state0)
         static_force = np.full(n_w, np.nan)
-    automatic = dt_s is None and run.dt_s is None
+    automatic = (dt_s is None or not long_steps) and run.dt_s is None
     flat_active = flat_drop_m(scenario.flat, scenario.vehicle.wheel_radius_m, run.speed_m_s, t,
                               scenario.flat.rolling_for(model)) > 0  # fmt: skip
     plan = (
-        step_schedule(scenario, dt, flat_active, contact_period_s(scenario)) if automatic else [Segment(0, n_steps, 1)]
-    )
+        step_schedule(scenario, dt, flat_active, contact_period_s(scenario), impact_substeps(scenario),
+                      long_steps=long_steps, refine=refine, impact_periods=impact_periods)
+        if automatic
+        else [Segment(0, n_steps, 1)]
+    )  # fmt: skip
+    per_row = max(seg.substeps for seg in plan)
+    if per_row > 1:  # the excitation on the substeps' finer grid too
+        t_e = np.arange(n_steps * per_row + 1) * (dt / per_row)
+        r_e, rd_e, rdd_e = wheel_irregularities(
+            scenario.flat, profile, scenario.vehicle.wheel_radius_m, run.speed_m_s, t_e,
+            wheel_positions(scenario.vehicle, run.start_position_m + run.speed_m_s * t_e),
+            scenario.flat.rolling_for(model),
+        )  # fmt: skip
+    else:
+        r_e, rd_e, rdd_e = r, rd, rdd
     report(0, n_steps)
     steppers = {
-        stride: build_stepper(system, stride * dt, law, rail_route) for stride in sorted({seg.stride for seg in plan})
+        key: build_stepper(system, key[0] * dt / key[1], law, rail_route)
+        for key in sorted({(seg.stride, seg.substeps) for seg in plan})
     }
-    stepper = steppers[plan[0].stride]
+    stepper = steppers[plan[0].stride, plan[0].substeps]
     nz, n_sl = system.n_rail, system.n_sleepers
     rows = stepper.vehicle_rows
     support0 = static.support_force_N if state0 is None else np.zeros(system.hanging.n)
@@ -234,6 +258,8 @@ def integrate(
         f=np.empty((n_steps + 1, 3 * n_sl)),
         s=np.empty((n_steps + 1, rows.stop)),
         mu=np.empty((n_steps + 1, n_w)),
+        mu_max=np.empty((n_steps + 1, n_w)),
+        mu_min=np.empty((n_steps + 1, n_w)),
         under=np.empty((n_steps + 1, n_w)),
         support=np.empty((n_steps + 1, system.hanging.n)),
     )
@@ -243,19 +269,33 @@ def integrate(
     record.f[0, 2 * n_sl :] = fnd.ground_reaction_N(
         fnd.subgrade_top(u[system.below_pads], props), fnd.subgrade_top(v[system.below_pads], props), props
     )
-    record.mu[0] = static_force
+    record.mu[0] = record.mu_max[0] = record.mu_min[0] = static_force
     record.support[0] = support0
-    record.under[0] = system.rail_basis_at(x_w[0]) @ u[system.rail]
+    record.under[0] = system.rail_basis_at(x_w[0]) @ u[system.rail] - stepper.contact.residual_m_N * record.mu[0]
     excitation = Excitation(
-        x_wheels0=x_w[0].copy(), speed=float(run.speed_m_s), dt=float(dt),
-        r=np.ascontiguousarray(r), rd=np.ascontiguousarray(rd), rdd=np.ascontiguousarray(rdd),
+        x_wheels0=x_w[0].copy(), speed=float(run.speed_m_s), dt=float(dt), per_row=int(per_row),
+        r=np.ascontiguousarray(r_e), rd=np.ascontiguousarray(rd_e), rdd=np.ascontiguousarray(rdd_e),
     )  # fmt: skip
     last, status = _march(steppers, plan, system, excitation, state, record, n_steps, progress, progress_reports)
-    steps_taken = sum((seg.stop - seg.start) // seg.stride for seg in plan)
-    steps_said = f"dt = {dt:.3g} s" + (f", long steps of {max(steppers) * dt:.3g} s" if len(steppers) > 1 else "")
-    if status == OK and _contact_lost_on_long_steps(plan, record.mu):
-        # a flight the flat's windows did not foresee (step_schedule.py): its landing needs the fine step
-        return integrate(scenario, system, dt_s=dt, state0=state0, progress=progress, progress_reports=progress_reports)
+    steps_taken = sum(seg.steps for seg in plan)
+    long_dt = max(seg.step_rows for seg in plan) * dt
+    impact_dt = min(seg.step_rows for seg in plan) * dt
+    steps_said = (
+        f"dt = {dt:.3g} s"
+        + (f", long steps of {long_dt:.3g} s" if long_dt > dt else "")
+        + (f", impact steps of {impact_dt:.3g} s" if impact_dt < dt else "")
+    )
+    on_long = status == OK and _contact_lost_where(plan, record.mu_min, lambda seg: seg.stride > 1)
+    on_plain = (status == OK and per_row > 1 and law.code == HERTZ
+                and _contact_lost_where(plan, record.mu_min, lambda seg: seg.substeps == 1))  # fmt: skip
+    if on_long or (on_plain and impact_periods < math.inf):
+        # a flight the windows did not foresee (step_schedule.py): its landing needs the fine step, and
+        # for Hertz the impact's substeps, over wider windows (then everywhere after the first passage)
+        wider = impact_periods if not on_plain else (RING_CONTACT_PERIODS if impact_periods < RING_CONTACT_PERIODS
+                                                     else math.inf)  # fmt: skip
+        return integrate(scenario, system, dt_s=dt_s, state0=state0, progress=progress,
+                         progress_reports=progress_reports, rail_route=rail_route, refine=refine,
+                         long_steps=long_steps and not on_long, impact_periods=wider)  # fmt: skip
     if status == NO_CONTACT_CONVERGENCE:
         raise DivergenceError(
             f"the integration diverged at t = {t[last + 1]:.4g} s (step {last + 1} of {n_steps}, {steps_said}): "
@@ -276,6 +316,8 @@ def integrate(
         t_s=t,
         x_wheels_m=x_w,
         contact_force_N=record.mu,
+        contact_force_step_max_N=record.mu_max,
+        contact_force_step_min_N=record.mu_min,
         rail_under_wheels_m=record.under,
         vehicle=vehicle,
         rail_coords=record.z,
@@ -289,7 +331,13 @@ def integrate(
         dt_s=dt,
         steps=n_steps,
         wall_time_s=time.perf_counter() - wall0,
-        info={} if len(steppers) == 1 else {"time_steps_taken": steps_taken, "coarse_dt_s": max(steppers) * dt},
+        info={}
+        if len(steppers) == 1 and per_row == 1
+        else {
+            "time_steps_taken": steps_taken,
+            **({"coarse_dt_s": long_dt} if long_dt > dt else {}),
+            **({"impact_dt_s": impact_dt} if impact_dt < dt else {}),
+        },
     )
 
 

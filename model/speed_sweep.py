@@ -43,12 +43,12 @@ def speed_scenario(scenario: Scenario, speed_kmh: float, travel_m: float = TRAVE
 
 def speed_point(result: Result) -> SpeedPoint:
     """The contact-force extremes of one run."""
-    force = np.asarray(result.contact_force_N, dtype=float)
-    peak_wheel = int(np.argmax(force.max(axis=0)))
+    peaks = result.contact_force_peak_N()
+    peak_wheel = int(np.argmax(peaks))
     return SpeedPoint(
         speed_kmh=float(result.scenario.run.speed_kmh),
-        contact_force_peak_N=float(force.max()),
-        contact_force_min_N=float(force.min()),
+        contact_force_peak_N=float(peaks.max()),
+        contact_force_min_N=float(result.contact_force_lowest_N().min()),
         static_contact_force_N=float(np.max(result.static_contact_force_N)),
         contact_loss=bool(result.contact_loss.any()),
         wheel_of_peak=peak_wheel + 1,

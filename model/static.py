@@ -9,7 +9,7 @@ import numpy as np
 from . import contact
 from . import foundation as fnd
 from .chain import solve_with_chain
-from .contact_laws import HERTZ, contact_law
+from .contact_laws import HERTZ, contact_law, hertz_in_series
 from .errors import DivergenceError
 from .layer_chain import eliminate_nodes
 from .parameters import RAIL_END_CLEARANCE_M, Scenario
@@ -161,19 +161,21 @@ def _solve(system: System, K: np.ndarray, F: np.ndarray) -> np.ndarray:
 
 def _hertz_equilibrium(system: System, scenario: Scenario, x_w, r, law, dK=0.0, dF=0.0, tolerance: float = 1e-10):
     """K_track q + Σ a_i P_i(δ_i) = F by Newton's method: each iteration a contact spring of the tangent
-    stiffness dP/dδ per wheel and the rest of the force, P(δ_n) − k δ_n, as a load (δ = aᵀq + r)."""
+    stiffness dP/dδ per wheel and the rest of the force, P(δ_n) − k δ_n, as a load (δ = aᵀq + r; the
+    law with the rail's truncated harmonics in series, contact_laws.hertz_in_series)."""
     g = law.flexibility(scenario.vehicle)
+    series = law.series_flexibility_m_N(scenario.rail, system.n_sleepers)
     a = system.contact_vectors(x_w)
     force = np.full(len(x_w), -system.gravity_load[:10].sum() / len(x_w))  # start from the even share
-    delta = g * force ** (2 / 3)
+    delta = g * force ** (2 / 3) + series * force
     for _ in range(50):
-        stiffness = 1.5 * np.sqrt(np.maximum(delta, 1e-9 * g) / g) / g  # dP/dδ, kept > 0 while a wheel lifts
+        stiffness = hertz_in_series(np.maximum(delta, 1e-9 * g), g, series)[1]  # dP/dδ, kept > 0 while a wheel lifts
         offset = force - stiffness * delta
         K = system.stiffness_matrix(x_w, stiffness) + dK
         load = system.gravity_load + dF - a.T @ (stiffness * r) - a.T @ offset
         q = _solve(system, K, load)
         delta = a @ q + r
-        new = law.static_force_N(delta, scenario.vehicle)
+        new = law.static_force_N(delta, scenario.vehicle, series)
         converged = np.abs(new - force).max() <= tolerance * np.abs(new).max()
         force = new
         if converged:

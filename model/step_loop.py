@@ -114,6 +114,7 @@ class ContactOps(NamedTuple):
     coupling: tuple  # (K_v[s, w], C_v[s, w], C_v[w, s], k_r, c_ww, M_w, F_w): rigid contact's wheel terms
     tolerance_N: float
     max_iterations: int
+    residual_m_N: float  # the rail's truncated harmonics in series with the contact (ContactLaw.series_flexibility_m_N)
 
 
 class SupportOps(NamedTuple):
@@ -138,8 +139,9 @@ class SupportOps(NamedTuple):
 class Excitation(NamedTuple):
     x_wheels0: np.ndarray  # (n_w,) wheel positions at t = 0
     speed: float
-    dt: float
-    r: np.ndarray  # (n_t, n_w) irregularity at each wheel, and its time derivatives
+    dt: float  # between record rows
+    per_row: int  # the excitation's rows per record row (a finer grid for substeps)
+    r: np.ndarray  # ((n_t − 1)·per_row + 1, n_w) irregularity at each wheel, and its time derivatives
     rd: np.ndarray
     rdd: np.ndarray
 
@@ -168,6 +170,8 @@ class Record(NamedTuple):
     f: np.ndarray  # (n_t, 3N) sleepers, blocks, subgrade force
     s: np.ndarray  # (n_t, n_s) vehicle rows
     mu: np.ndarray  # (n_t, n_w) contact forces
+    mu_max: np.ndarray  # (n_t, n_w) their largest and smallest over the steps ending in (row − 1, row]
+    mu_min: np.ndarray
     under: np.ndarray  # (n_t, n_w) rail under the wheels
     support: np.ndarray  # (n_t, n_h) the hanging sleepers' support forces
 
@@ -318,16 +322,20 @@ def _sleeper_space_response(rail, sup, mu, n_w, prb, work, new_z, ys_new):
 
 
 @kernel
-def advance_steps(start, stop, stride, rail, fnd, veh, contact, sup, excitation, state, record, blowup_m):
-    """March from record row `start` to row `stop` in steps of `stride` rows (stop − start a multiple
-    of it; the operators are built for dt = stride · excitation.dt), filling the rows a long step
+def advance_steps(start, stop, stride, substeps, rail, fnd, veh, contact, sup, excitation, state, record, blowup_m):
+    """March from record row `start` to row `stop` in steps of `stride` rows, each as `substeps` Newmark
+    steps (stop − start a multiple of stride; the operators are built for dt = stride · excitation.dt /
+    substeps, and stride · excitation.per_row a multiple of substeps), filling the rows a long step
     passes over by linear interpolation (`fill_rows`); returns (last row done, status)."""
     nz = state.u_z.shape[0]
     h = state.u_f.shape[1] // 2
     n_w = excitation.x_wheels0.shape[0]
     ns = state.u_s.shape[0]
     dt_row, speed = excitation.dt, excitation.speed
-    dt = stride * dt_row
+    dt = stride * dt_row / substeps
+    per_row = excitation.per_row
+    e_step = stride * per_row // substeps
+    dt_e = dt_row / per_row
     ac, c4 = 2.0 / dt, 4.0 / dt
     kv_sw, cv_sw, cv_ws, k_r, c_ww, m_w, f_w = contact.coupling
     D_inv, D_inv_G, D_inv_E, BD_inv, BD_inv_G, BD_inv_E, n_E = veh.elimination
@@ -383,162 +391,174 @@ def advance_steps(start, stop, stride, rail, fnd, veh, contact, sup, excitation,
         np.zeros(n2), np.zeros(n2), np.zeros(n_base), np.zeros(nzs), np.zeros(n_buf), np.zeros(n_buf),
     )  # fmt: skip
     work, jac, delta = np.zeros(n_mu), np.zeros((n_mu, n_mu)), np.zeros(n_mu)
+    mu_hi, mu_lo = np.empty(n_w), np.empty(n_w)
     for step in range(start + stride, stop + 1, stride):
-        t = step * dt_row
-        # ---------------- condensed foundation and the rail's right-hand side b'_z
-        if n_layers > 0:
-            layer_loads(
-                fnd.layers,
-                state.u_p,
-                state.vh_p,
-                state.ah_p,
+        for w in range(n_w):
+            mu_hi[w], mu_lo[w] = -np.inf, np.inf
+        for sub in range(1, substeps + 1):  # substeps Newmark steps, the record at the last
+            e = (step - stride) * per_row + sub * e_step  # excitation row (the sub-grid excitation.per_row per row)
+            t = e * dt_e
+            # ---------------- condensed foundation and the rail's right-hand side b'_z
+            if n_layers > 0:
+                layer_loads(
+                    fnd.layers,
+                    state.u_p,
+                    state.vh_p,
+                    state.ah_p,
+                    fvh_s,
+                    fvh_b,
+                    fnd.load[0],
+                    fnd.load[1],
+                    r_p,
+                    load_s,
+                    load_b,
+                )
+            foundation_load_on_rail(
+                fnd.chain,
+                fnd.middle,
+                fnd.damping,
+                fnd.coef,
+                f_load,
                 fvh_s,
                 fvh_b,
-                fnd.load[0],
-                fnd.load[1],
-                r_p,
-                load_s,
-                load_b,
+                fah_s,
+                fah_b,
+                ys_vh,
+                w_s,
+                w_b,
+                pad_v,
+                r_s,
+                pad_load,
             )
-        foundation_load_on_rail(
-            fnd.chain,
-            fnd.middle,
-            fnd.damping,
-            fnd.coef,
-            f_load,
-            fvh_s,
-            fvh_b,
-            fah_s,
-            fah_b,
-            ys_vh,
-            w_s,
-            w_b,
-            pad_v,
-            r_s,
-            pad_load,
-        )
-        for s_ in range(n_h):  # the hanging supports' elongation from the foundation's own part, and its rate
-            k = sup.element[s_]
-            e_w[s_] = w_s[k] - w_b[k]
-            e_v[s_] = fvh_s[k] - fvh_b[k]
-        if not sleeper_space:
-            for i in range(nz):
-                bz[i] = 0.0
-            for p in range(2):
-                rows_dot_add(rail.maps[p], pad_load[p * h : (p + 1) * h], bz[rail.map_rows[p, 0] : rail.map_rows[p, 1]])
-            for i in range(ne):
-                Xa[0, i] = bz[i] + rail.load[i] + rail.mass[i] * ah_z[i]
-            for i in range(no):
-                Xb[0, i] = bz[ne + i] + rail.load[ne + i] + rail.mass[ne + i] * ah_z[ne + i]
-        matvec(veh.damping, vh_s, cvs)
-        for i in range(ns):
-            b_s[i] = veh.load[i] + veh.mass[i] * ah_s[i] + cvs[i]
-        # ---------------- wheel probes at t_{n+1}, one pass over H for [b'_z, φ(x_w)…]
-        for w in range(n_w):
-            x_now[w] = excitation.x_wheels0[w] + speed * t
-        probes(x_now, rail.length, rail.k, rail.probe_pos, prb, contact.derivatives, probe_work)
-        if sleeper_space:
-            _sleeper_space_products(rail, sup, pad_load, ah_z, prb, n_w, n_probes, rail_work, PY, BY)
-        else:
-            for w in range(n_w):
-                for i in range(ne):
-                    Xa[1 + w, i] = prb[w, i]
-                for i in range(no):
-                    Xb[1 + w, i] = prb[w, ne + i]
-            symmetric_times(rail.H_even, Xa, Ya)
-            if no > 0:
-                symmetric_times(rail.H_odd, Xb, Yb)
-            for c in range(n_step_col):
-                for i in range(ne):
-                    YT[c, i] = Ya[c, i]
-                for i in range(no):
-                    YT[c, ne + i] = Yb[c, i]
-            row_dots(prb_used, YT, PY_used)
-            if n_h > 0:
-                row_dots(sup.beta, YT, BY)
-        r, rd, rdd = excitation.r[step], excitation.rd[step], excitation.rdd[step]
-        for w in range(n_w):
-            m0[w] = k_r[w] * r[w]
-        if contact.wheel_equation:
-            for w in range(n_w):
-                phi_ah, phi_vh, dphi_vh = 0.0, 0.0, 0.0
+            for s_ in range(n_h):  # the hanging supports' elongation from the foundation's own part, and its rate
+                k = sup.element[s_]
+                e_w[s_] = w_s[k] - w_b[k]
+                e_v[s_] = fvh_s[k] - fvh_b[k]
+            if not sleeper_space:
                 for i in range(nz):
-                    phi_ah += prb[w, i] * ah_z[i]
-                    phi_vh += prb[w, i] * vh_z[i]
-                    dphi_vh += prb[n_w + w, i] * vh_z[i]
-                cv = 0.0
-                for j in range(ns):
-                    cv += cv_ws[w, j] * vh_s[j]
-                m0[w] += -f_w[w] + m_w[w] * (-phi_ah - 2.0 * speed * dphi_vh + rdd[w]) + c_ww[w] * (rd[w] - phi_vh) - cv
-                for j in range(ns):
-                    b_s[j] -= kv_sw[j, w] * r[w] + cv_sw[j, w] * (rd[w] - phi_vh)
-        # ---------------- the contact system left after eliminating the vehicle (stepping.eliminate_vehicle):
-        # g = rhs − small μ
-        matvec(D_inv, b_s, q_s)
-        for i in range(n_w):
-            acc = m0[i]
-            for d in range(3):
-                acc += A[i, d] * PY[d * n_w + i, 0]
-            for j in range(ns):
-                acc += BD_inv[i, j] * b_s[j]
-            for p in range(n_E):
-                acc -= BD_inv_E[i, p] * PY[p, 0]
-            rhs[i] = acc
-            for j in range(n_mu):
-                acc = BD_inv_G[i, j] if j < n_w else 0.0  # a support acts on the vehicle through the rail only
+                    bz[i] = 0.0
+                for p in range(2):
+                    rows_dot_add(
+                        rail.maps[p], pad_load[p * h : (p + 1) * h], bz[rail.map_rows[p, 0] : rail.map_rows[p, 1]]
+                    )
+                for i in range(ne):
+                    Xa[0, i] = bz[i] + rail.load[i] + rail.mass[i] * ah_z[i]
+                for i in range(no):
+                    Xb[0, i] = bz[ne + i] + rail.load[ne + i] + rail.mass[ne + i] * ah_z[ne + i]
+            matvec(veh.damping, vh_s, cvs)
+            for i in range(ns):
+                b_s[i] = veh.load[i] + veh.mass[i] * ah_s[i] + cvs[i]
+            # ---------------- wheel probes at t_{n+1}, one pass over H for [b'_z, φ(x_w)…]
+            for w in range(n_w):
+                x_now[w] = excitation.x_wheels0[w] + speed * t
+            probes(x_now, rail.length, rail.k, rail.probe_pos, prb, contact.derivatives, probe_work)
+            if sleeper_space:
+                _sleeper_space_products(rail, sup, pad_load, ah_z, prb, n_w, n_probes, rail_work, PY, BY)
+            else:
+                for w in range(n_w):
+                    for i in range(ne):
+                        Xa[1 + w, i] = prb[w, i]
+                    for i in range(no):
+                        Xb[1 + w, i] = prb[w, ne + i]
+                symmetric_times(rail.H_even, Xa, Ya)
+                if no > 0:
+                    symmetric_times(rail.H_odd, Xb, Yb)
+                for c in range(n_step_col):
+                    for i in range(ne):
+                        YT[c, i] = Ya[c, i]
+                    for i in range(no):
+                        YT[c, ne + i] = Yb[c, i]
+                row_dots(prb_used, YT, PY_used)
+                if n_h > 0:
+                    row_dots(sup.beta, YT, BY)
+            r, rd, rdd = excitation.r[e], excitation.rd[e], excitation.rdd[e]
+            for w in range(n_w):
+                m0[w] = k_r[w] * r[w]
+            if contact.wheel_equation:
+                for w in range(n_w):
+                    phi_ah, phi_vh, dphi_vh = 0.0, 0.0, 0.0
+                    for i in range(nz):
+                        phi_ah += prb[w, i] * ah_z[i]
+                        phi_vh += prb[w, i] * vh_z[i]
+                        dphi_vh += prb[n_w + w, i] * vh_z[i]
+                    cv = 0.0
+                    for j in range(ns):
+                        cv += cv_ws[w, j] * vh_s[j]
+                    m0[w] += (
+                        -f_w[w] + m_w[w] * (-phi_ah - 2.0 * speed * dphi_vh + rdd[w]) + c_ww[w] * (rd[w] - phi_vh) - cv
+                    )
+                    for j in range(ns):
+                        b_s[j] -= kv_sw[j, w] * r[w] + cv_sw[j, w] * (rd[w] - phi_vh)
+            # ---------------- the contact system left after eliminating the vehicle (stepping.eliminate_vehicle):
+            # g = rhs − small μ
+            matvec(D_inv, b_s, q_s)
+            for i in range(n_w):
+                acc = m0[i]
                 for d in range(3):
-                    acc += A[i, d] * PY[d * n_w + i, 1 + j]
+                    acc += A[i, d] * PY[d * n_w + i, 0]
+                for j in range(ns):
+                    acc += BD_inv[i, j] * b_s[j]
                 for p in range(n_E):
-                    acc -= BD_inv_E[i, p] * PY[p, 1 + j]
-                small[i, j] = acc
-        for s_ in range(n_h):  # G = −k_eff e − K_b g + C_b ê, e = e_w + β·z + Σ C P (SupportOps)
-            i = n_w + s_
-            ke = sup.k_eff[s_]
-            rhs[i] = -ke * (e_w[s_] + BY[s_, 0]) - sup.k_gap[s_] + sup.c[s_] * e_v[s_]
-            for j in range(n_mu):
-                small[i, j] = -ke * BY[s_, 1 + j] + (ke * sup.C[s_, j - n_w] if j >= n_w else 0.0)
-        if _solve_contacts(contact, n_w, small, rhs, state.mu, work, jac, delta) < 0:
-            return step - stride, NO_CONTACT_CONVERGENCE
-        mu = state.mu
-        for a_ in range(ns):
-            acc = q_s[a_]
-            for p in range(n_E):
-                acc -= D_inv_E[a_, p] * PY[p, 0]
-            for j in range(n_mu):
-                g = D_inv_G[a_, j] if j < n_w else 0.0
+                    acc -= BD_inv_E[i, p] * PY[p, 0]
+                rhs[i] = acc
+                for j in range(n_mu):
+                    acc = BD_inv_G[i, j] if j < n_w else 0.0  # a support acts on the vehicle through the rail only
+                    for d in range(3):
+                        acc += A[i, d] * PY[d * n_w + i, 1 + j]
+                    for p in range(n_E):
+                        acc -= BD_inv_E[i, p] * PY[p, 1 + j]
+                    small[i, j] = acc
+                small[i, i] += A[i, 0] * contact.residual_m_N
+            for s_ in range(n_h):  # G = −k_eff e − K_b g + C_b ê, e = e_w + β·z + Σ C P (SupportOps)
+                i = n_w + s_
+                ke = sup.k_eff[s_]
+                rhs[i] = -ke * (e_w[s_] + BY[s_, 0]) - sup.k_gap[s_] + sup.c[s_] * e_v[s_]
+                for j in range(n_mu):
+                    small[i, j] = -ke * BY[s_, 1 + j] + (ke * sup.C[s_, j - n_w] if j >= n_w else 0.0)
+            if _solve_contacts(contact, n_w, small, rhs, state.mu, work, jac, delta) < 0:
+                return step - stride, NO_CONTACT_CONVERGENCE
+            mu = state.mu
+            for w in range(n_w):
+                mu_hi[w], mu_lo[w] = max(mu_hi[w], mu[w]), min(mu_lo[w], mu[w])
+            for a_ in range(ns):
+                acc = q_s[a_]
                 for p in range(n_E):
-                    g -= D_inv_E[a_, p] * PY[p, 1 + j]
-                acc -= g * mu[j]
-            new_s[a_] = acc
-        # ---------------- back-substitution, the foundation's answer, Newmark updates, records
-        if sleeper_space:
-            _sleeper_space_response(rail, sup, mu, n_w, prb, rail_work, new_z, ys_new)
-        else:
-            for i in range(nz):
-                new_z[i] = YT[0, i]
-            for j in range(n_mu):
-                m = mu[j]
+                    acc -= D_inv_E[a_, p] * PY[p, 0]
+                for j in range(n_mu):
+                    g = D_inv_G[a_, j] if j < n_w else 0.0
+                    for p in range(n_E):
+                        g -= D_inv_E[a_, p] * PY[p, 1 + j]
+                    acc -= g * mu[j]
+                new_s[a_] = acc
+            # ---------------- back-substitution, the foundation's answer, Newmark updates, records
+            if sleeper_space:
+                _sleeper_space_response(rail, sup, mu, n_w, prb, rail_work, new_z, ys_new)
+            else:
                 for i in range(nz):
-                    new_z[i] -= YT[1 + j, i] * m
-            for p in range(2):
-                columns_times(
-                    rail.maps[p], new_z[rail.map_rows[p, 0] : rail.map_rows[p, 1]], ys_new[p * h : (p + 1) * h]
-                )
-        for s_ in range(n_h):  # the supports' push on their sleepers and blocks
-            p_s = mu[n_w + s_]
-            for k in range(2 * h):
-                w_s[k] += p_s * sup.W_s[s_, k]
-                w_b[k] += p_s * sup.W_b[s_, k]
-        advance_foundation(
-            fnd.chain, fnd.middle, fnd.coef, ys_new, w_s, w_b, fu_s, fu_b, fvh_s, fvh_b, fah_s, fah_b, ys_vh, c4
-        )
-        if n_layers > 0:
-            advance_layers(fnd.layers, r_p, fu_s, fu_b, state.u_p, state.vh_p, state.ah_p, c4)
+                    new_z[i] = YT[0, i]
+                for j in range(n_mu):
+                    m = mu[j]
+                    for i in range(nz):
+                        new_z[i] -= YT[1 + j, i] * m
+                for p in range(2):
+                    columns_times(
+                        rail.maps[p], new_z[rail.map_rows[p, 0] : rail.map_rows[p, 1]], ys_new[p * h : (p + 1) * h]
+                    )
+            for s_ in range(n_h):  # the supports' push on their sleepers and blocks
+                p_s = mu[n_w + s_]
+                for k in range(2 * h):
+                    w_s[k] += p_s * sup.W_s[s_, k]
+                    w_b[k] += p_s * sup.W_b[s_, k]
+            advance_foundation(
+                fnd.chain, fnd.middle, fnd.coef, ys_new, w_s, w_b, fu_s, fu_b, fvh_s, fvh_b, fah_s, fah_b, ys_vh, c4
+            )
+            if n_layers > 0:
+                advance_layers(fnd.layers, r_p, fu_s, fu_b, state.u_p, state.vh_p, state.ah_p, c4)
+            advance(new_z, u_z, vh_z, ah_z, c4)
+            advance(new_s, u_s, vh_s, ah_s, c4)
         record_foundation(
             fu_s, fu_b, u_top, vh_top, ac, fnd.coef, fnd.kind, fnd.scale, fnd.index, force, record.f[step]
         )
-        advance(new_z, u_z, vh_z, ah_z, c4)
-        advance(new_s, u_s, vh_s, ah_s, c4)
         ok = True
         for i in range(nz):
             record.z[step, rail.order[i]] = u_z[i]
@@ -547,7 +567,8 @@ def advance_steps(start, stop, stride, rail, fnd, veh, contact, sup, excitation,
             ok = ok and abs(u_s[i]) < 10.0 * blowup_m
         for w in range(n_w):
             record.mu[step, w] = mu[w]
-            under = PY[w, 0]
+            record.mu_max[step, w], record.mu_min[step, w] = mu_hi[w], mu_lo[w]
+            under = PY[w, 0] - contact.residual_m_N * mu[w]
             for j in range(n_mu):
                 under -= PY[w, 1 + j] * mu[j]
             record.under[step, w] = under
@@ -555,7 +576,8 @@ def advance_steps(start, stop, stride, rail, fnd, veh, contact, sup, excitation,
         for s_ in range(n_h):
             record.support[step, s_] = mu[n_w + s_]
         if stride > 1:
-            for rows in (record.z, record.f, record.s, record.mu, record.under, record.support):
+            for rows in (record.z, record.f, record.s, record.mu, record.mu_max, record.mu_min, record.under,
+                         record.support):  # fmt: skip
                 fill_rows(rows, step - stride, step)
         if not ok:
             return step, DIVERGED

@@ -23,22 +23,33 @@ from .timestep import coarse_time_step
 LEAD_COARSE_STEPS = 2  # fine steps start this many long steps before the flat reaches the contact
 RING_CONTACT_PERIODS = 10  # ... and go on this many periods of the contact mode after it has passed
 MIN_STRIDE = 2  # a long step shorter than this many fine ones is not worth a second stepper
+IMPACT_CONTACT_PERIODS = 1  # the impact's substeps last this many contact periods after the flat has passed
 
 
 class Segment(NamedTuple):
     start: int  # record row
     stop: int
     stride: int  # record rows per step
+    substeps: int = 1  # Newmark steps per step (the impact's finer steps between record rows)
+
+    @property
+    def step_rows(self) -> float:
+        """One Newmark step in record rows."""
+        return self.stride / self.substeps
+
+    @property
+    def steps(self) -> int:
+        return (self.stop - self.start) // self.stride * self.substeps
 
 
-def fine_rows(flat_active: np.ndarray, lead_rows: int, ring_rows: int) -> np.ndarray:
+def fine_rows(flat_active: np.ndarray, lead_rows: int, ring_rows: int, start_rows: int | None = None) -> np.ndarray:
     """Rows that take fine steps: where the flat is under its wheel (`flat_active`, one per row),
-    widened by `lead_rows` before and `ring_rows` after each passage, and the first `ring_rows`
-    (the start from static equilibrium at speed rings too)."""
+    widened by `lead_rows` before and `ring_rows` after each passage, and the first `start_rows`
+    (default `ring_rows`: the start from static equilibrium at speed rings too)."""
     n = flat_active.shape[0]
     rows = np.flatnonzero(flat_active)
     fine = np.zeros(n, dtype=bool)
-    fine[: ring_rows + 1] = True
+    fine[: (ring_rows if start_rows is None else start_rows) + 1] = True
     if rows.size == 0:
         return fine
     breaks = np.flatnonzero(np.diff(rows) > 1)
@@ -81,17 +92,45 @@ def segments(fine: np.ndarray, stride: int) -> list[Segment]:
     return merged
 
 
-def step_schedule(scenario: Scenario, dt_s: float, flat_active: np.ndarray, contact_period_s: float) -> list[Segment]:
+def with_substeps(plan: list[Segment], impact: np.ndarray, substeps: int) -> list[Segment]:
+    """The fine segments split where `impact` (one per row) holds a row a step ends on, those rows
+    taken in `substeps` Newmark steps each."""
+    if substeps == 1 or not impact.any():
+        return plan
+    out: list[Segment] = []
+    for seg in plan:
+        if seg.stride != 1:
+            out.append(seg)
+            continue
+        row = seg.start
+        while row < seg.stop:
+            fine = bool(impact[row + 1])
+            stop = row + 1
+            while stop < seg.stop and bool(impact[stop + 1]) == fine:
+                stop += 1
+            out.append(Segment(row, stop, 1, substeps if fine else 1))
+            row = stop
+    return out
+
+
+def step_schedule(
+    scenario: Scenario, dt_s: float, flat_active: np.ndarray, contact_period_s: float, substeps: int = 1,
+    long_steps: bool = True, refine: int = 1, impact_periods: float = IMPACT_CONTACT_PERIODS,
+) -> list[Segment]:  # fmt: skip
     """The segments of a run with record step `dt_s` (automatic): long steps of the coarse rule
-    away from the flat's passages, when they are at least MIN_STRIDE fine ones. A hanging sleeper's
-    support closes under every passing wheel, an impact no window foresees: such a run is all fine."""
+    away from the flat's passages, when they are at least MIN_STRIDE fine ones (and `long_steps`); over
+    each passage and `impact_periods` contact periods after it, `substeps` steps per record row. A hanging
+    sleeper's support closes under every passing wheel, an impact no window foresees: such a run
+    takes no long steps. `refine` divides the long step as the caller divided `dt_s`."""
     n_steps = flat_active.shape[0] - 1
-    stride = int(math.floor(coarse_time_step(scenario) / dt_s + 1e-9))
-    if stride < MIN_STRIDE or not flat_active.any() or scenario.hanging_sleepers:
-        return [Segment(0, n_steps, 1)]
+    after = n_steps if math.isinf(impact_periods) else int(math.ceil(impact_periods * contact_period_s / dt_s))
+    impact = fine_rows(flat_active, 0, after, 0)
+    stride = int(math.floor(coarse_time_step(scenario) / refine / dt_s + 1e-9))
+    if not long_steps or stride < MIN_STRIDE or not flat_active.any() or scenario.hanging_sleepers:
+        return with_substeps([Segment(0, n_steps, 1)], impact, substeps)
     lead = LEAD_COARSE_STEPS * stride
     ring = int(math.ceil(RING_CONTACT_PERIODS * contact_period_s / dt_s))
-    return segments(fine_rows(flat_active, lead, ring), stride)
+    return with_substeps(segments(fine_rows(flat_active, lead, ring), stride), impact, substeps)
 
 
 def convert_predictors(triples, dt_from: float, dt_to: float) -> None:

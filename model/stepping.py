@@ -282,6 +282,7 @@ def vehicle_and_contact_operators(system: System, dt_s: float, law: ContactLaw) 
         coupling=coupling,
         tolerance_N=CONTACT_TOLERANCE_OF_LOAD * wheel_load,
         max_iterations=CONTACT_MAX_ITERATIONS,
+        residual_m_N=law.series_flexibility_m_N(system.scenario.rail, system.n_sleepers),
     )
     return vehicle, contact
 

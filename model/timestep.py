@@ -24,6 +24,12 @@ STEPS_PER_ROUGHNESS_WAVELENGTH = 12
 MIN_STEPS_PER_FLAT = 4  # below this a given dt is refused
 MIN_STEPS_PER_BAY = 4
 MAX_DT_S = 2e-3  # also the step of a run at rest (V = 0)
+# The impact itself (the flat's passage, a flight's landing) needs finer steps than the record's for
+# its peak and minimum force to settle within 0.5 % of the static load (benchmarks/accuracy_table.py):
+# they are taken as substeps between record rows (step_schedule.py). The rigid contact's force jumps
+# where the flat's curvature does, so it needs more.
+IMPACT_SUBSTEPS = 4
+IMPACT_SUBSTEPS_RIGID = 8
 
 
 def contact_mode_stiffness_N_m(scenario: Scenario) -> float:
@@ -86,6 +92,11 @@ def coarse_time_step(scenario: Scenario) -> float:
 def coarse_time_scales(scenario: Scenario) -> dict[str, float]:
     """{time scale: its duration [s]} of every scale the long steps resolve."""
     return {what: duration for what, (duration, _) in _coarse_limits(scenario).items()}
+
+
+def impact_substeps(scenario: Scenario) -> int:
+    """Newmark steps per record row over a flat's impact (1: the record's step is fine enough)."""
+    return IMPACT_SUBSTEPS_RIGID if contact_law(scenario.run.model).rigid else IMPACT_SUBSTEPS
 
 
 def checked_time_step(scenario: Scenario) -> float:

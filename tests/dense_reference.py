@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from vti.model import contact
-from vti.model.contact_laws import HERTZ, contact_law
+from vti.model.contact_laws import HERTZ, contact_law, hertz_in_series
 from vti.model.irregularity import rail_profile, wheel_irregularities
 from vti.model.simulate import initial_state
 from vti.model.system import build_system
@@ -102,15 +102,14 @@ def _hertz_step(system, scenario, law, x_w, r, u, v, a, dt_s, extra_S=0.0, extra
     rhs = system.gravity_load + M @ (am * u + 4 / dt_s * v + a) + C @ (ac * u + v) + extra_rhs
     A = system.contact_vectors(x_w)
     g = law.flexibility(scenario.vehicle)
+    series = law.series_flexibility_m_N(scenario.rail, system.n_sleepers)
     x = u.copy()
     for _ in range(100):
         delta = A @ x + r
-        force = (np.maximum(delta, 0) / g) ** 1.5
-        slope = np.where(delta > 0, 1.5 * np.sqrt(np.maximum(delta, 0) / g) / g, 0.0)
+        force, slope = hertz_in_series(delta, g, series)
         residual = S @ x + A.T @ force - rhs
         step = np.linalg.solve(S + (A.T * slope) @ A, -residual)
         x += step
         if np.abs(step).max() <= 1e-15 * max(1.0, np.abs(x).max()):
             break
-    delta = A @ x + r
-    return x, (np.maximum(delta, 0) / g) ** 1.5
+    return x, hertz_in_series(A @ x + r, g, series)[0]

@@ -2,10 +2,11 @@
 
 import json
 
+import numpy as np
 import pytest
 
 from vti.cli import main
-from vti.model import preset, simulate
+from vti.model import integrate, preset, simulate
 from vti.model.convergence import check_convergence
 
 
@@ -18,14 +19,16 @@ def test_default_summary_states_dt_k_and_an_a_priori_error():
 
 
 def test_refining_dt_moves_the_extremes_less_than_the_coarse_step_does():
-    """The check measures: halving an already-halved step changes the peak by less than halving the
-    automatic one (second-order convergence of the average-acceleration rule)."""
+    """The check measures: halving every step changes the peak by what the check reports, and halving
+    them again by less (second-order convergence of the average-acceleration rule)."""
     s = preset("paper", {"run.travel_m": 3.0})
-    coarse = simulate(s)
-    first = check_convergence(s, coarse, simulate)["half_dt"]["peak_force_difference"]
-    fine = simulate(s.with_overrides({"run.dt_s": coarse.dt_s / 2}))
-    second = check_convergence(s.with_overrides({"run.dt_s": fine.dt_s}), fine, simulate)["half_dt"]
-    assert abs(second["peak_force_difference"]) < abs(first)
+    runs = [integrate(s, refine=refine) for refine in (1, 2, 4)]
+    static = float(np.mean(runs[0].static_contact_force_N))
+    peaks = [float(r.contact_force_peak_N().max()) for r in runs]
+    first = check_convergence(s, runs[0])["half_dt"]["peak_force_difference"]
+    assert first == pytest.approx((peaks[1] - peaks[0]) / static, rel=1e-9)
+    assert runs[1].dt_s == pytest.approx(runs[0].dt_s / 2)
+    assert abs(peaks[2] - peaks[1]) < abs(peaks[1] - peaks[0])
 
 
 def test_check_convergence_flag_reports_both_reruns(capsys):

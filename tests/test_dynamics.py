@@ -15,6 +15,7 @@ from vti.model.foundation_layout import MIRROR, TWISTED
 from vti.model.simulate import initial_state
 from vti.model.sleeper_space import DENSE_H, SLEEPER_SPACE
 from vti.model.stepping import build_stepper
+from vti.model.timestep import checked_time_step
 from vti.model.track import Zone
 
 SOFT_SPOT = Zone(20.0, 23.0, {"subgrade_factor": 0.3, "pad_factor": 2.0, "ballast_damping_factor": 0.5})
@@ -73,7 +74,7 @@ def test_structured_stepper_equals_dense_reference_newmark(model, name, length_m
     n = 40 if name == "converged" else 120
     dense = None
     for rail_route in (DENSE_H, SLEEPER_SPACE):
-        fast = integrate(s, system=system, rail_route=rail_route)
+        fast = integrate(s, system=system, dt_s=checked_time_step(s), rail_route=rail_route)  # one step throughout
         dense = dense or dense_newmark(s, fast.dt_s, n)
         _agrees_with_dense_reference(system, fast, dense, n)
 

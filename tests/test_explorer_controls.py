@@ -13,7 +13,8 @@ def test_defaults_are_the_converged_default_run():
     s = scenario_from_controls(ControlValues())
     assert s.run.speed_m_s == pytest.approx(10.0)
     assert s.flat.depth_m == pytest.approx(1e-3) and s.flat.wheel == 1
-    assert s.run.model == "hertz" and s.rail.n_harmonics == 150 and s.roughness.profile == "none"
+    assert s.run.model == "hertz" and s.rail.n_harmonics == preset("converged").rail.n_harmonics == 300
+    assert s.roughness.profile == "none"
 
 
 def test_units_kmh_to_m_s_and_mm_to_m():

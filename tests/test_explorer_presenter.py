@@ -40,7 +40,7 @@ def disabled_updates(page: WireClient, uuid: str) -> list:
 
 
 def test_the_solving_line_names_the_contact_models_being_solved():
-    assert ", Hertz, k = 150" in solving_line(ControlValues())  # the default: Hertz, not "Models 1 and 2"
+    assert ", Hertz, k = 300" in solving_line(ControlValues())  # the default: Hertz, not "Models 1 and 2"
     assert ", Model 1 and Model 2, " in solving_line(ControlValues(model="both"))
     assert ", Hertz, Model 1 and Model 2, " in solving_line(ControlValues(model="all"))
     assert ", Model 2, " in solving_line(ControlValues(model="2"))

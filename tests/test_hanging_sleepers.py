@@ -9,6 +9,7 @@ from dense_reference import dense_newmark
 from vti.cli import build_parser, scenario_from_args
 from vti.model import ParameterError, build_system, integrate, preset, simulate, static_solution
 from vti.model.sleeper_space import DENSE_H, SLEEPER_SPACE
+from vti.model.timestep import checked_time_step
 from vti.model.track import HangingSleeper
 
 
@@ -36,7 +37,7 @@ def test_hanging_supports_on_the_fast_route_equal_an_active_set_on_dense_matrice
     system = build_system(s)
     dense = None
     for rail_route in (DENSE_H, SLEEPER_SPACE):  # both ways of applying the rail's H (sleeper_space.py)
-        fast = integrate(s, system=system, rail_route=rail_route)
+        fast = integrate(s, system=system, dt_s=checked_time_step(s), rail_route=rail_route)  # one step throughout
         dense = dense or dense_newmark(s, fast.dt_s, n, with_supports=True)
         _, force, coords, supports = dense
         closed = supports > 0
@@ -53,11 +54,11 @@ def test_hanging_supports_on_the_fast_route_equal_an_active_set_on_dense_matrice
 def test_a_zero_gap_is_the_supported_track(model):
     """With no gap and the support in compression throughout, the unilateral support is the
     supported track's ballast element: the same forces to rounding (on the same steps: a run with a
-    hanging sleeper takes the fine step throughout, step_schedule.py)."""
+    hanging sleeper takes no long steps, step_schedule.py)."""
     base = preset("paper", {"run.model": model, "run.travel_m": 6.0, "run.speed_kmh": 60})
     s = dataclasses.replace(base, hanging_sleepers=(HangingSleeper(_front_wheel_x_m(base) + 3.0, 0.0),))
     hanging = simulate(s)
-    supported = simulate(base.with_overrides({"run.dt_s": hanging.dt_s}))
+    supported = integrate(base, long_steps=False)
     assert np.all(hanging.hanging_support_force_N > 0)
     assert np.abs(hanging.contact_force_N - supported.contact_force_N).max() <= 1e-9 * supported.contact_force_N.max()
     assert np.abs(hanging.sleeper_m - supported.sleeper_m).max() <= 1e-9 * np.abs(supported.sleeper_m).max()

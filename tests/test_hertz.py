@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from vti.model import preset, simulate, static_solution
-from vti.model.contact_laws import zhai_flexibility_m_N23
+from vti.model.contact_laws import hertz_in_series, zhai_flexibility_m_N23
 from vti.model.flat_trajectory import rolling_drop, sharp_drop
 from vti.model.parameters import WheelFlat
 
@@ -26,6 +26,54 @@ def test_static_compression_is_g_times_the_load_to_the_two_thirds():
     assert np.allclose(compression, g * static.contact_force_N ** (2 / 3), rtol=1e-9)
     assert static.contact_force_N.sum() == pytest.approx(s.vehicle.total_mass_kg * 9.81, rel=1e-9)
     assert compression[0] == pytest.approx(117.5e-6, rel=2e-3)  # 107.4 kN on R = 0.42 m
+
+
+def test_hertz_in_series_with_a_flexibility_satisfies_both_and_its_slope_is_the_series_one():
+    g, c = zhai_flexibility_m_N23(R), 2e-12
+    delta = np.array([-1e-5, 0.0, 2e-5, 1.2e-4, 3e-4])
+    force, slope = hertz_in_series(delta, g, c)
+    assert np.allclose(force, (np.maximum(delta - c * force, 0) / g) ** 1.5, rtol=1e-12, atol=1e-9)
+    assert np.all(force[:2] == 0) and np.all(slope[:2] == 0)
+    h = 1e-10
+    numeric = (hertz_in_series(delta + h, g, c)[0] - hertz_in_series(delta - h, g, c)[0]) / (2 * h)
+    assert np.allclose(slope[2:], numeric[2:], rtol=1e-5)
+    assert np.array_equal(hertz_in_series(delta, g, 0.0)[0], (np.maximum(delta, 0) / g) ** 1.5)
+
+
+def test_the_truncated_harmonics_flexibility_is_their_free_rails_point_load_deflection():
+    """r_k − r_2k (rail_matrices.residual_flexibility_m_N) is the deflection per unit point load that the
+    harmonics k+1..2k of the free rail add under the load, from the assembled rail stiffness matrix."""
+    from vti.model.rail_basis import rail_basis
+    from vti.model.rail_matrices import rail_stiffness_matrix, residual_flexibility_m_N
+
+    rail = preset("converged", {"rail.n_harmonics": 600}).rail
+    k, n = 300, 150
+    K = rail_stiffness_matrix(rail)
+    high = np.r_[2 + k : 2 + 2 * k, 2 + 2 * k + k : 2 + 4 * k]  # sines and cosines k+1..2k
+    phi = rail_basis([31.7], rail.length_m, rail.n_harmonics)[0, high]
+    added = phi @ np.linalg.solve(K[np.ix_(high, high)], phi)
+    truncated = dataclasses.replace(rail, n_harmonics=k)
+    assert added == pytest.approx(residual_flexibility_m_N(truncated, n) - residual_flexibility_m_N(rail, n), rel=1e-9)
+    assert residual_flexibility_m_N(preset("paper").rail, n) == 0.0  # k = 10 < l/l_s: the pads stiffen them
+
+
+@pytest.mark.slow
+def test_the_rails_truncated_harmonics_in_series_make_the_hertz_peak_settle_in_k(monkeypatch):
+    """At 100 km/h (a flight and its landing) the peak at k = 300 is within 0.3 % of the static load of
+    k = 600's with the truncated harmonics in series with the contact, and off by more without them."""
+    from vti.model.contact_laws import ContactLaw
+
+    def peaks():
+        out = []
+        for k in (300, 600):
+            r = simulate(_hertz("converged", **{"run.speed_kmh": 100, "run.travel_m": 3.0, "rail.n_harmonics": k}))
+            out.append(r.contact_force_peak_N().max() / r.static_contact_force_N.mean())
+        return out
+
+    with_series = peaks()
+    monkeypatch.setattr(ContactLaw, "series_flexibility_m_N", lambda self, rail, n: 0.0)
+    without = peaks()
+    assert abs(with_series[0] - with_series[1]) < 3e-3 < abs(without[0] - without[1])
 
 
 def test_sharp_flat_trajectory_is_the_support_function_of_the_cut_circle():

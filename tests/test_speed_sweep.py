@@ -36,8 +36,8 @@ def test_a_point_is_the_runs_extremes_over_every_wheel_and_the_static_load():
     result = simulate(speed_scenario(scenario, 60))
     assert speed_point(result).contact_force_peak_N == point.contact_force_peak_N
     assert point.speed_kmh == 60.0
-    assert point.contact_force_peak_N == result.contact_force_N.max()
-    assert point.contact_force_min_N == result.contact_force_N.min()
+    assert point.contact_force_peak_N == result.contact_force_peak_N().max() >= result.contact_force_N.max()
+    assert point.contact_force_min_N == result.contact_force_lowest_N().min() <= result.contact_force_N.min()
     assert point.contact_force_peak_N > point.static_contact_force_N > point.contact_force_min_N
     assert point.wheel_of_peak == scenario.flat.wheel  # the flat wheel takes the impact
     assert point.contact_loss == bool(result.contact_loss.any())

@@ -7,7 +7,7 @@ import importlib
 import numpy as np
 import pytest
 
-from vti.model import build_system, preset, simulate
+from vti.model import build_system, integrate, preset, simulate
 from vti.model import step_schedule as ss
 from vti.model.contact_laws import contact_law
 from vti.model.stepping import build_stepper
@@ -65,18 +65,17 @@ def test_two_rate_run_agrees_with_the_fine_step_throughout(speed_kmh):
     scenario = hertz_pass(**{"run.speed_kmh": speed_kmh})
     two_rate = simulate(scenario)
     assert two_rate.info["coarse_dt_s"] >= 2 * two_rate.dt_s
-    assert two_rate.info["time_steps_taken"] < 0.7 * two_rate.steps
-    fine = simulate(scenario.with_overrides({"run.dt_s": two_rate.dt_s}))
+    fine = integrate(scenario, long_steps=False)
+    assert two_rate.info["time_steps_taken"] < 0.8 * fine.info["time_steps_taken"]
     assert "coarse_dt_s" not in fine.info and fine.steps == two_rate.steps
     summary = two_rate.summary()  # the long step is reported with the a-priori error of what it resolves
     assert summary["coarse_dt_s"] == two_rate.info["coarse_dt_s"]
     long_steps = summary["estimated_error"]["long_steps"]
     assert long_steps["dt_s"] == summary["coarse_dt_s"] and long_steps["time_scale"] != "contact mode period"
     static = float(np.mean(two_rate.static_contact_force_N))
-    f, f_ref = two_rate.contact_force_N, fine.contact_force_N
-    assert abs(f.max() - f_ref.max()) / static < 2e-3
-    assert abs(f.min() - f_ref.min()) / static < 2e-3
-    assert np.abs(f - f_ref).max() / static < 1e-2
+    assert np.abs(two_rate.contact_force_peak_N() - fine.contact_force_peak_N()).max() / static < 2e-3
+    assert np.abs(two_rate.contact_force_lowest_N() - fine.contact_force_lowest_N()).max() / static < 2e-3
+    assert np.abs(two_rate.contact_force_N - fine.contact_force_N).max() / static < 1e-2
 
 
 def test_a_flight_outside_the_windows_makes_the_run_fine_throughout(monkeypatch):
@@ -85,17 +84,46 @@ def test_a_flight_outside_the_windows_makes_the_run_fine_throughout(monkeypatch)
     monkeypatch.setattr(ss, "RING_CONTACT_PERIODS", 0.0)
     scenario = hertz_pass(**{"run.speed_kmh": 100.0, "flat.depth_mm": 2.0})
     result = simulate(scenario)
-    fine = simulate(scenario.with_overrides({"run.dt_s": result.dt_s}))
+    fine = integrate(scenario, long_steps=False)
     assert "coarse_dt_s" not in result.info
     assert np.array_equal(result.contact_force_N, fine.contact_force_N)
     assert (result.contact_force_N == 0).any()
 
 
-def test_single_rate_where_the_coarse_rule_gains_nothing():
-    """Model 1's soft contact sets nearly the same step with or without the flat: one rate, as before."""
+def test_a_flight_beyond_the_impacts_substeps_widens_them():
+    """Substeps over the flat's passage only, or one contact period beyond: the wheel is still in flight
+    after them, so the run is redone with the impact's substeps over the whole ring-down windows."""
+    scenario = hertz_pass(**{"run.speed_kmh": 100.0, "flat.depth_mm": 2.0})
+    wide = integrate(scenario, impact_periods=ss.RING_CONTACT_PERIODS)
+    for narrow in (integrate(scenario, impact_periods=0.0), simulate(scenario)):
+        assert np.array_equal(narrow.contact_force_N, wide.contact_force_N)
+        assert narrow.info["time_steps_taken"] == wide.info["time_steps_taken"]
+    assert wide.info["impact_dt_s"] == pytest.approx(wide.dt_s / 4)
+
+
+def test_no_long_steps_where_the_coarse_rule_gains_nothing():
+    """Model 1's soft contact sets nearly the same step with or without the flat: no long steps, only
+    the impact's substeps (a quarter of the record's step over the flat's passages)."""
     result = simulate(hertz_pass(**{"run.model": 1}))
-    assert "coarse_dt_s" not in result.info
-    assert result.summary()["coarse_dt_s"] is None and result.summary()["time_steps_taken"] == result.steps
+    summary = result.summary()
+    assert "coarse_dt_s" not in result.info and summary["coarse_dt_s"] is None
+    assert summary["impact_dt_s"] == pytest.approx(result.dt_s / 4)
+    assert result.steps < summary["time_steps_taken"] < 4 * result.steps
+
+
+def test_substeps_everywhere_are_the_single_rate_run_at_the_substep(monkeypatch):
+    """Four Newmark steps per record row equal the run whose record step is a quarter as long, at
+    every fourth row of it (the excitation on the substeps' grid, the record only at rows)."""
+    scenario = hertz_pass(**{"run.travel_m": 1.0, "flat.first_impact_m": 0.3})
+    plan_with = ss.with_substeps
+    monkeypatch.setattr(ss, "with_substeps", lambda plan, impact, n: plan_with(plan, np.ones_like(impact), n))
+    substeps = integrate(scenario, long_steps=False)
+    quarter = simulate(scenario.with_overrides({"run.dt_s": substeps.dt_s / 4}))
+    assert substeps.info["impact_dt_s"] == pytest.approx(substeps.dt_s / 4)
+    assert np.allclose(substeps.contact_force_N, quarter.contact_force_N[::4], rtol=0, atol=1e-6)
+    assert np.allclose(substeps.rail_coords, quarter.rail_coords[::4], rtol=0, atol=1e-15)
+    # the extremes between rows are the quarter run's own
+    assert np.allclose(substeps.contact_force_step_max_N[1:], quarter.contact_force_N[1:].reshape(-1, 4, 4).max(axis=1))
 
 
 @pytest.mark.parametrize("zones", [(), (Zone(30.0, 34.0, {"subgrade_factor": 0.1}),)], ids=["uniform", "soft spot"])

@@ -124,7 +124,7 @@ def cmd_run(args) -> int:
         print(f"wrote {csv}", file=sys.stderr)
     if args.check_convergence:
         print("checking convergence: rerunning at dt/2 and at 2k …", file=sys.stderr)
-        result.info["estimated_error"] = check_convergence(scenario, result, simulate)
+        result.info["estimated_error"] = check_convergence(scenario, result)
     summary = result.summary()
     print(json.dumps(summary) if args.json else run_text(summary, result.scenario))
     return 0

@@ -73,7 +73,7 @@ def add_scenario_options(parser: argparse.ArgumentParser, dynamic: bool = True) 
         default="converged",
         metavar="paper|converged",
         help=f"parameter set: {', '.join(preset_names())} "
-        "(paper: Table 1 with k = 10; converged: k = 150). Default: converged",
+        "(paper: Table 1 with k = 10; converged: k = 300). Default: converged",
     )
     g.add_argument(
         "--package",

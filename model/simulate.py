@@ -228,7 +228,7 @@ def integrate(
     flat_active = flat_drop_m(scenario.flat, scenario.vehicle.wheel_radius_m, run.speed_m_s, t,
                               scenario.flat.rolling_for(model)) > 0  # fmt: skip
     plan = (
-        step_schedule(scenario, dt, flat_active, contact_period_s(scenario), impact_substeps(scenario),
+        step_schedule(scenario, dt, flat_active, contact_period_s(scenario), impact_substeps(scenario, dt * refine),
                       long_steps=long_steps, refine=refine, impact_periods=impact_periods)
         if automatic
         else [Segment(0, n_steps, 1)]

@@ -15,9 +15,6 @@ from .errors import ParameterError
 from .parameters import Scenario, flat_chord_length_m
 
 STEPS_PER_FLAT = 7  # automatic choice
-# Hertz: the landing after a flight is an impact on the stiff contact, which the flat's passage must
-# resolve finely at line speed (benchmarks/accuracy_table.py measures it)
-STEPS_PER_FLAT_HERTZ = 28
 STEPS_PER_BAY = 24
 STEPS_PER_CONTACT_PERIOD = 24
 STEPS_PER_ROUGHNESS_WAVELENGTH = 12
@@ -26,10 +23,12 @@ MIN_STEPS_PER_BAY = 4
 MAX_DT_S = 2e-3  # also the step of a run at rest (V = 0)
 # The impact itself (the flat's passage, a flight's landing) needs finer steps than the record's for
 # its peak and minimum force to settle within 0.5 % of the static load (benchmarks/accuracy_table.py):
-# they are taken as substeps between record rows (step_schedule.py). The rigid contact's force jumps
-# where the flat's curvature does, so it needs more.
-IMPACT_SUBSTEPS = 4
-IMPACT_SUBSTEPS_RIGID = 8
+# they are taken as substeps between record rows (step_schedule.py). Per contact period, and per
+# flat passage: on Hertz's stiff contact a landing at line speed is as sharp as the passage is short;
+# the rigid contact's force jumps where the flat's curvature does.
+IMPACT_STEPS_PER_CONTACT_PERIOD = 96
+IMPACT_STEPS_PER_FLAT = {"spring": 28, "hertz": 112, "rigid": 56}
+IMPACT_STEPS_PER_CONTACT_PERIOD_RIGID = 192
 
 
 def contact_mode_stiffness_N_m(scenario: Scenario) -> float:
@@ -59,8 +58,7 @@ def _limits(scenario: Scenario) -> dict[str, tuple[float, float]]:
         scales["sleeper bay passage (l_s / V)"] = (f.sleeper_spacing_m / speed, STEPS_PER_BAY)
         if scenario.flat.depth_m > 0:
             chord = flat_chord_length_m(scenario.flat.depth_m, v.wheel_radius_m)
-            steps = STEPS_PER_FLAT_HERTZ if contact_law(run.model).code == HERTZ else STEPS_PER_FLAT
-            scales["wheel-flat passage (L_f / V)"] = (chord / speed, steps)
+            scales["wheel-flat passage (L_f / V)"] = (chord / speed, STEPS_PER_FLAT)
         if scenario.roughness.profile != "none":
             scales["shortest roughness wavelength / V"] = (
                 scenario.roughness.wavelength_min_m / speed,
@@ -94,9 +92,23 @@ def coarse_time_scales(scenario: Scenario) -> dict[str, float]:
     return {what: duration for what, (duration, _) in _coarse_limits(scenario).items()}
 
 
-def impact_substeps(scenario: Scenario) -> int:
-    """Newmark steps per record row over a flat's impact (1: the record's step is fine enough)."""
-    return IMPACT_SUBSTEPS_RIGID if contact_law(scenario.run.model).rigid else IMPACT_SUBSTEPS
+def impact_time_step(scenario: Scenario) -> float:
+    """The largest step that resolves a flat's impact: IMPACT_STEPS_PER_CONTACT_PERIOD per contact
+    period and IMPACT_STEPS_PER_FLAT per passage of the flat (by law)."""
+    law = contact_law(scenario.run.model)
+    kind = "rigid" if law.rigid else ("hertz" if law.code == HERTZ else "spring")
+    per_period = IMPACT_STEPS_PER_CONTACT_PERIOD_RIGID if law.rigid else IMPACT_STEPS_PER_CONTACT_PERIOD
+    steps = [contact_period_s(scenario) / per_period]
+    speed = scenario.run.speed_m_s
+    if speed > 0 and scenario.flat.depth_m > 0:
+        chord = flat_chord_length_m(scenario.flat.depth_m, scenario.vehicle.wheel_radius_m)
+        steps.append(chord / speed / IMPACT_STEPS_PER_FLAT[kind])
+    return min(steps)
+
+
+def impact_substeps(scenario: Scenario, dt_s: float) -> int:
+    """Newmark steps per record row of `dt_s` over a flat's impact (1: the record's step is fine enough)."""
+    return max(1, math.ceil(dt_s / impact_time_step(scenario) - 1e-9))
 
 
 def checked_time_step(scenario: Scenario) -> float:

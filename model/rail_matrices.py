@@ -68,6 +68,13 @@ def rail_weight_load(rail: Rail, gravity_m_s2: float) -> np.ndarray:
     return load
 
 
+def resolves_sleeper_spacing(rail: Rail, n_sleepers: int) -> bool:
+    """Whether the shortest wavelength l/k is at most the sleeper spacing (k ≥ N): the converged
+    resolution that the corrections for what lies beyond it (the truncated harmonics in series with
+    Hertz contact, the impact's substeps) are worth making on. The paper's k = 10 is not."""
+    return rail.n_harmonics >= n_sleepers
+
+
 def residual_flexibility_m_N(rail: Rail, n_sleepers: int) -> float:
     """The static flexibility the truncated harmonics n > k add under a point load, with k resolving
     the sleeper spacing (k ≥ N = l/l_s; else 0: below that the foundation stiffens those harmonics).
@@ -78,6 +85,6 @@ def residual_flexibility_m_N(rail: Rail, n_sleepers: int) -> float:
     from scipy.special import zeta
 
     l, k = rail.length_m, rail.n_harmonics
-    if k < n_sleepers:
+    if not resolves_sleeper_spacing(rail, n_sleepers):
         return 0.0
     return float(2.0 / (rail.bending_stiffness_N_m2 * l) * (l / (2 * np.pi)) ** 4 * zeta(4, k + 1))

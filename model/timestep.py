@@ -12,7 +12,9 @@ import math
 
 from .contact_laws import HERTZ, contact_law
 from .errors import ParameterError
+from .foundation import n_sleepers
 from .parameters import Scenario, flat_chord_length_m
+from .rail_matrices import resolves_sleeper_spacing
 
 STEPS_PER_FLAT = 7  # automatic choice
 STEPS_PER_BAY = 24
@@ -107,7 +109,10 @@ def impact_time_step(scenario: Scenario) -> float:
 
 
 def impact_substeps(scenario: Scenario, dt_s: float) -> int:
-    """Newmark steps per record row of `dt_s` over a flat's impact (1: the record's step is fine enough)."""
+    """Newmark steps per record row of `dt_s` over a flat's impact (1: the record's step is fine enough,
+    or the rail is too coarse for the impact's accuracy to mean anything, as the paper's k = 10)."""
+    if not resolves_sleeper_spacing(scenario.rail, n_sleepers(scenario.rail, scenario.foundation)):
+        return 1
     return max(1, math.ceil(dt_s / impact_time_step(scenario) - 1e-9))
 
 

@@ -19,8 +19,10 @@ RNG = np.random.default_rng(11)
 
 
 def hertz_pass(**overrides):
+    """Hertz over 8 m with a 1 mm flat on a rail that resolves the sleeper spacing (k = N = 150), as the
+    impact's substeps ask (timestep.impact_substeps)."""
     base = {"flat.depth_mm": 1.0, "run.model": "hertz", "run.speed_kmh": 36.0, "run.travel_m": 8.0}
-    return preset("paper", {**base, **overrides})
+    return preset("paper", {**base, "rail.n_harmonics": 150, **overrides})
 
 
 @pytest.mark.parametrize("stride", [1, 3, 12])
@@ -78,27 +80,42 @@ def test_two_rate_run_agrees_with_the_fine_step_throughout(speed_kmh):
     assert np.abs(two_rate.contact_force_N - fine.contact_force_N).max() / static < 1e-2
 
 
-def test_a_flight_outside_the_windows_makes_the_run_fine_throughout(monkeypatch):
-    """Windows too short for the flight: the landing falls on long steps, so the run is redone on
-    the fine step and equals the fine run."""
+def _schedules_asked(monkeypatch) -> list[dict]:
+    """The (long_steps, impact_periods) of every step_schedule a run asks for, in order."""
+    asked, schedule = [], simulate_module.step_schedule
+
+    def spy(*args, **kwargs):
+        asked.append({k: kwargs[k] for k in ("long_steps", "impact_periods")})
+        return schedule(*args, **kwargs)
+
+    monkeypatch.setattr(simulate_module, "step_schedule", spy)
+    return asked
+
+
+def test_a_flight_outside_the_windows_drops_the_long_steps_and_widens_the_substeps(monkeypatch):
+    """Windows too short for the flight (no ring-down, substeps over the flat's passage only): the
+    landing falls on long steps, so the run is redone without them and with the impact's substeps
+    over wider windows, and its result is that run's: the wheel flies, no long step in it."""
     monkeypatch.setattr(ss, "RING_CONTACT_PERIODS", 0.0)
-    scenario = hertz_pass(**{"run.speed_kmh": 100.0, "flat.depth_mm": 2.0})
-    result = simulate(scenario)
-    fine = integrate(scenario, long_steps=False)
-    assert "coarse_dt_s" not in result.info
-    assert np.array_equal(result.contact_force_N, fine.contact_force_N)
+    asked = _schedules_asked(monkeypatch)
+    scenario = hertz_pass(**{"run.speed_kmh": 150.0, "flat.depth_mm": 3.0, "flat.shape": "sharp"})
+    result = integrate(scenario, impact_periods=0.0)
+    assert asked[0] == {"long_steps": True, "impact_periods": 0.0}
+    assert asked[1] == {"long_steps": False, "impact_periods": simulate_module.RING_CONTACT_PERIODS}
+    assert "coarse_dt_s" not in result.info and result.info["impact_dt_s"] < result.dt_s
     assert (result.contact_force_N == 0).any()
 
 
-def test_a_flight_beyond_the_impacts_substeps_widens_them():
-    """Substeps over the flat's passage only, or one contact period beyond: the wheel is still in flight
-    after them, so the run is redone with the impact's substeps over the whole ring-down windows."""
-    scenario = hertz_pass(**{"run.speed_kmh": 100.0, "flat.depth_mm": 2.0})
-    wide = integrate(scenario, impact_periods=ss.RING_CONTACT_PERIODS)
-    for narrow in (integrate(scenario, impact_periods=0.0), simulate(scenario)):
-        assert np.array_equal(narrow.contact_force_N, wide.contact_force_N)
-        assert narrow.info["time_steps_taken"] == wide.info["time_steps_taken"]
-    assert wide.info["impact_dt_s"] < wide.dt_s / 4
+def test_a_flight_beyond_the_impacts_substeps_widens_them(monkeypatch):
+    """Substeps over the flat's passage only, long steps kept out of reach of the flight (they start
+    10 contact periods on): the wheel is still in flight after the substeps, so the run is redone
+    with them over the ring-down windows, keeping its long steps."""
+    asked = _schedules_asked(monkeypatch)
+    scenario = hertz_pass(**{"run.speed_kmh": 150.0, "flat.depth_mm": 3.0, "flat.shape": "sharp"})
+    result = integrate(scenario, impact_periods=0.0)
+    assert asked[:2] == [{"long_steps": True, "impact_periods": 0.0},
+                         {"long_steps": True, "impact_periods": simulate_module.RING_CONTACT_PERIODS}]  # fmt: skip
+    assert result.info["coarse_dt_s"] > result.dt_s > result.info["impact_dt_s"]
 
 
 def test_no_long_steps_where_the_coarse_rule_gains_nothing():

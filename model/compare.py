@@ -229,7 +229,7 @@ def slow_vs_static(
     of the moving system, so its small transient is left to decay) and ends at the last one.
     The wheel flat and the roughness are removed, because the static solution has none.
     Cost: the automatic dt follows the contact mode, ~0.93 ms, so 35 m at 1 km/h is ~135 000
-    steps: ~1 s with k = 10 (paper preset), ~7 s and ~0.3 GB of history with k = 150.
+    steps: ~1 s with k = 10 (paper preset), several seconds and ~1.1 GB of history with k = 300.
     """
     positions = np.sort(np.asarray(wheel_positions_m, dtype=float))
     lead_offset = max(scenario.vehicle.wheel_offsets_m)  # w1 relative to the car-body centre

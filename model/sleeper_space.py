@@ -23,6 +23,10 @@ import numpy as np
 
 DENSE_H, SLEEPER_SPACE = 0, 1
 
+# a multiply-add on the sleeper-space route costs this many on the dense one (smaller BLAS products,
+# the blocks' copies; fitted to where the routes cross over, k ≈ 130–175 for the three laws on the
+# default track, benchmarks/README.md)
+SLEEPER_SPACE_RELATIVE_COST = 1.7
 _FOLD_TOLERANCE = 1e-9  # the folded basis must reproduce Φ within this, relative to its largest value
 
 
@@ -202,5 +206,6 @@ def cheaper_route(n_rail: int, n_sleepers: int, n_base: int, symmetric: bool, n_
     maps = n_sleepers * n_rail if symmetric else 2 * n_sleepers * n_rail
     dense = columns * h_entries + maps
     halves = 0.5 if symmetric else 1.0  # Φ_base, W and Q split into two diagonal blocks
-    sleeper = halves * ((2 + n_probes) * n_sleepers * n_base + (3 + n_wheels) * n_sleepers**2) + 30 * n_rail
+    products = halves * ((2 + n_probes) * n_sleepers * n_base + (3 + n_wheels) * n_sleepers**2)
+    sleeper = SLEEPER_SPACE_RELATIVE_COST * (products + 30 * n_rail)
     return SLEEPER_SPACE if sleeper < dense else DENSE_H

@@ -79,7 +79,7 @@ def sleeper_maps(Phi_layout: np.ndarray, order: np.ndarray, n_even: int) -> tupl
     P = Phi_layout[order]
     rows = np.array([[0, n_z], [0, n_z]])
     # the cross-parity entries are 0 up to the rounding of sin κ_n x_i, which grows with n (2e-13 at
-    # k = 150); a layout that is really asymmetric makes them O(1)
+    # k = 150, 4e-13 at k = 300); a layout that is really asymmetric makes them O(1)
     if n_even < n_z and max(np.abs(P[n_even:, 0]).max(), np.abs(P[:n_even, 1]).max()) <= 1e-10 * np.abs(P).max():
         rows = np.array([[0, n_even], [n_even, n_z]])
     return tuple(np.ascontiguousarray(P[rows[p, 0] : rows[p, 1], p]) for p in range(2)), rows

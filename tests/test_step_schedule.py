@@ -158,7 +158,7 @@ def test_most_downward_rail_displacement_equals_the_whole_grid_at_every_row(zone
     assert result.rail_displacement_min_m() == min(everywhere, result.rail_under_wheels_m.min())
 
 
-def test_the_text_and_the_explorer_summary_state_both_steps_of_a_two_rate_run():
+def test_the_text_and_the_explorer_summary_state_every_step_of_a_two_rate_run():
     from vti import charts
     from vti.output import run_text
 
@@ -169,6 +169,8 @@ def test_the_text_and_the_explorer_summary_state_both_steps_of_a_two_rate_run():
     assert f"{summary['time_steps_taken']} time steps over {result.steps} record rows" in run_text(
         summary, result.scenario
     )
+    assert f"{summary['impact_dt_s'] * 1e3:.4g} ms over the impacts" in run_text(summary, result.scenario)
     table = charts.summary_markdown({"Hertz": result})
     assert f"| long step away from the flat [ms] | {summary['coarse_dt_s'] * 1e3:.4g} |" in table
+    assert f"| step over the impacts [ms] | {summary['impact_dt_s'] * 1e3:.4g} |" in table
     assert f"| time steps taken | {summary['time_steps_taken']} |" in table

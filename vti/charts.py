@@ -450,6 +450,10 @@ def summary_rows(results: dict) -> tuple[list[str], list[list[str]]]:
             "long step away from the flat [ms]",
             lambda s: f"{s['coarse_dt_s'] * 1e3:.4g}" if s.get("coarse_dt_s") else "—",
         ),
+        row(
+            "step over the impacts [ms]",
+            lambda s: f"{s['impact_dt_s'] * 1e3:.4g}" if s.get("impact_dt_s") else "—",
+        ),
         row("steps", lambda s: str(s["steps"])),
         row("time steps taken", lambda s: str(s.get("time_steps_taken", s["steps"]))),
         row("solve time [s]", lambda s: f"{s['wall_time_s']:.3f}"),

@@ -110,11 +110,14 @@ def run_text(summary: dict, scenario: Scenario) -> str:
             f"\n\nestimated error (a priori, {error['time_scale']}): {100 * error['relative']:.2g} % of its period;"
             " --check-convergence measures it"
         )
-    coarse = summary.get("coarse_dt_s")
-    note = None if not coarse else f"automatic, around the flat's passages; {coarse * 1e3:.4g} ms elsewhere"
+    coarse, impact = summary.get("coarse_dt_s"), summary.get("impact_dt_s")
+    notes = ([f"automatic, around the flat's passages; {coarse * 1e3:.4g} ms elsewhere"] if coarse else []) + (
+        [f"{impact * 1e3:.4g} ms over the impacts"] if impact else []
+    )
+    note = "; ".join(notes) or None
     steps = (
         summary["steps"]
-        if not coarse
+        if not (coarse or impact)
         else f"{summary['time_steps_taken']} time steps over {summary['steps']} record rows"
     )
     out = [scenario_line(scenario, summary["dt_s"], steps, dt_note=note), wheels, "", extremes]

@@ -26,6 +26,7 @@ CHROMIUM_ARGS = [
     "--enable-unsafe-swiftshader",
 ]
 ARTIFACTS = Path(__file__).parent / "artifacts"
+FIRST_SOLVE_S = 300.0
 
 
 @pytest.fixture(scope="module")
@@ -37,7 +38,9 @@ def explorer():
     server = loopback_server()
     port = server.get_port()
     app = build_app(server)
-    assert app.runner.wait_idle(60), "the default scenario did not solve"
+    # the first solve of a fresh clone compiles the kernels (a minute or more beside other CPU-heavy
+    # jobs): a bound on a condition, not a speed target
+    assert app.runner.wait_idle(FIRST_SOLVE_S), "the default scenario did not solve"
     yield app, f"http://127.0.0.1:{port}"
     app.stop()
     server.stop()

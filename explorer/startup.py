@@ -8,9 +8,11 @@ server exists, and the port viser bound is compared with the one asked for after
 
 from __future__ import annotations
 
+import os
 import re
 import socket
 import sys
+import threading
 import time
 import webbrowser
 from dataclasses import dataclass
@@ -129,6 +131,18 @@ def serve(
         while True:
             time.sleep(3600)
     except KeyboardInterrupt:
+        _exit_within(SHUTDOWN_GRACE_S)
         app.stop()
         server.stop()
     return 0
+
+
+SHUTDOWN_GRACE_S = 10.0
+
+
+def _exit_within(seconds: float) -> None:
+    """Ctrl-C exits (code 0) even if a shutdown step hangs: seen on a loaded machine, where the
+    process sometimes outlived a Ctrl-C by minutes."""
+    watchdog = threading.Timer(seconds, os._exit, args=(0,))
+    watchdog.daemon = True
+    watchdog.start()

@@ -1,8 +1,9 @@
-"""Two-rate stepping against the same run on the fine step throughout (a script, not a test).
+"""Two-rate stepping against the same run without long steps (a script, not a test).
 
 For each Hertz run of the table (converged preset, 40 m of travel) the automatic, two-rate run
-(model/step_schedule.py) is compared with the run at its fine step everywhere (`run.dt_s` given):
-the peak and minimum contact force and the largest difference of the whole force history, in % of
+(model/step_schedule.py) is compared with the run on the same fine and impact steps everywhere but
+without long steps (`integrate(long_steps=False)`): the peak and minimum contact force (the
+integration's, Result.contact_force_peak_N) and the largest difference of the whole force history, in % of
 the static wheel load P0, and the largest difference of the force into the subgrade, in % of its
 peak. Prints a markdown table.
 
@@ -18,7 +19,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
 
-from vti.model import preset, simulate  # noqa: E402
+from vti.model import integrate, preset, simulate  # noqa: E402
 from vti.model.track import Zone  # noqa: E402
 
 UBM = {"foundation.under_ballast_mat_stiffness_N_m": 30e6, "foundation.under_ballast_mat_damping_N_s_m": 23.87e3}
@@ -40,14 +41,16 @@ def cases():
 
 def row(label: str, scenario) -> str:
     two_rate = simulate(scenario)
-    fine = simulate(scenario.with_overrides({"run.dt_s": two_rate.dt_s}))
+    fine = integrate(scenario, long_steps=False)
     p0 = float(np.mean(two_rate.static_contact_force_N))
     f, f_ref = two_rate.contact_force_N, fine.contact_force_N
+    peak = two_rate.contact_force_peak_N().max() - fine.contact_force_peak_N().max()
+    low = two_rate.contact_force_lowest_N().min() - fine.contact_force_lowest_N().min()
     g, g_ref = two_rate.subgrade_force_N, fine.subgrade_force_N
     taken = two_rate.info.get("time_steps_taken", two_rate.steps)
     return (
-        f"| {label} | {taken} / {two_rate.steps} | {(f.max() - f_ref.max()) / p0 * 100:+.3f} | "
-        f"{(f.min() - f_ref.min()) / p0 * 100:+.3f} | {np.abs(f - f_ref).max() / p0 * 100:.3f} | "
+        f"| {label} | {taken} / {two_rate.steps} | {peak / p0 * 100:+.3f} | "
+        f"{low / p0 * 100:+.3f} | {np.abs(f - f_ref).max() / p0 * 100:.3f} | "
         f"{np.abs(g - g_ref).max() / np.abs(g_ref).max() * 100:.3f} |"
     )
 

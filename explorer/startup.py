@@ -8,11 +8,10 @@ server exists, and the port viser bound is compared with the one asked for after
 
 from __future__ import annotations
 
-import os
 import re
+import signal
 import socket
 import sys
-import threading
 import time
 import webbrowser
 from dataclasses import dataclass
@@ -112,6 +111,9 @@ def serve(
     """Serve the explorer until interrupted (Ctrl-C: exit 0); bad options raise `ParameterError` first."""
     from .app import build_app
 
+    # "Ctrl-C to stop" even when started from a background job, which inherits SIGINT ignored and
+    # then gets no KeyboardInterrupt from Python
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     request = check_bind(host, port)
     warning = exposure_warning(host, token)
     if warning:
@@ -131,18 +133,6 @@ def serve(
         while True:
             time.sleep(3600)
     except KeyboardInterrupt:
-        _exit_within(SHUTDOWN_GRACE_S)
         app.stop()
         server.stop()
     return 0
-
-
-SHUTDOWN_GRACE_S = 10.0
-
-
-def _exit_within(seconds: float) -> None:
-    """Ctrl-C exits (code 0) even if a shutdown step hangs: seen on a loaded machine, where the
-    process sometimes outlived a Ctrl-C by minutes."""
-    watchdog = threading.Timer(seconds, os._exit, args=(0,))
-    watchdog.daemon = True
-    watchdog.start()

@@ -121,10 +121,8 @@ def test_token_auto_prints_the_exact_address_to_open_and_the_page_requires_it():
         assert _get(f"http://127.0.0.1:{port}/") == 403
         assert _get(f"http://127.0.0.1:{port}/?token=not-{token}") == 403
         assert _get(f"http://127.0.0.1:{port}/presenter/wrong-presenter/?token={token}") == 403
-        process.send_signal(signal.SIGINT)
-        # the default solve may still be compiling its kernels (a fresh cache), which holds the GIL
-        # until it is done: a bound on the exit, not a speed target
-        assert process.wait(timeout=300) == 0
+        process.send_signal(signal.SIGINT)  # answered even if this test runs in a background job
+        assert process.wait(timeout=60) == 0
     finally:
         if process.poll() is None:
             process.kill()

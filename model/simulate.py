@@ -207,9 +207,29 @@ def integrate(
     t = np.arange(n_steps + 1) * dt
     x_w = wheel_positions(scenario.vehicle, run.start_position_m + run.speed_m_s * t)
     profile = rail_profile(scenario.roughness, scenario.rail.length_m)
-    r, rd, rdd = wheel_irregularities(
-        scenario.flat, profile, scenario.vehicle.wheel_radius_m, run.speed_m_s, t, x_w, scenario.flat.rolling_for(model)
+    automatic = (dt_s is None or not long_steps) and run.dt_s is None
+    flat_active = flat_drop_m(scenario.flat, scenario.vehicle.wheel_radius_m, run.speed_m_s, t,
+                              scenario.flat.rolling_for(model)) > 0  # fmt: skip
+    plan = (
+        step_schedule(scenario, dt, flat_active, contact_period_s(scenario), impact_substeps(scenario, dt * refine),
+                      long_steps=long_steps, refine=refine, impact_periods=impact_periods)
+        if automatic
+        else [Segment(0, n_steps, 1)]
+    )  # fmt: skip
+    # the excitation on the substeps' grid, per_row points per record row (the rows' own among them)
+    per_row = max(seg.substeps for seg in plan)
+    t_e = np.arange(n_steps * per_row + 1) * (dt / per_row) if per_row > 1 else t
+    x_e = wheel_positions(scenario.vehicle, run.start_position_m + run.speed_m_s * t_e) if per_row > 1 else x_w
+    r_e, rd_e, rdd_e = wheel_irregularities(
+        scenario.flat,
+        profile,
+        scenario.vehicle.wheel_radius_m,
+        run.speed_m_s,
+        t_e,
+        x_e,
+        scenario.flat.rolling_for(model),
     )
+    r, rd, rdd = (np.ascontiguousarray(x[::per_row]) for x in (r_e, rd_e, rdd_e))
     n_w = x_w.shape[1]
     if state0 is None:
         report(0, n_steps)
@@ -224,25 +244,6 @@ def integrate(
     else:
         u, v, a = (np.array(s, dtype=float) for s in state0)
         static_force = np.full(n_w, np.nan)
-    automatic = (dt_s is None or not long_steps) and run.dt_s is None
-    flat_active = flat_drop_m(scenario.flat, scenario.vehicle.wheel_radius_m, run.speed_m_s, t,
-                              scenario.flat.rolling_for(model)) > 0  # fmt: skip
-    plan = (
-        step_schedule(scenario, dt, flat_active, contact_period_s(scenario), impact_substeps(scenario, dt * refine),
-                      long_steps=long_steps, refine=refine, impact_periods=impact_periods)
-        if automatic
-        else [Segment(0, n_steps, 1)]
-    )  # fmt: skip
-    per_row = max(seg.substeps for seg in plan)
-    if per_row > 1:  # the excitation on the substeps' finer grid too
-        t_e = np.arange(n_steps * per_row + 1) * (dt / per_row)
-        r_e, rd_e, rdd_e = wheel_irregularities(
-            scenario.flat, profile, scenario.vehicle.wheel_radius_m, run.speed_m_s, t_e,
-            wheel_positions(scenario.vehicle, run.start_position_m + run.speed_m_s * t_e),
-            scenario.flat.rolling_for(model),
-        )  # fmt: skip
-    else:
-        r_e, rd_e, rdd_e = r, rd, rdd
     report(0, n_steps)
     steppers = {
         key: build_stepper(system, key[0] * dt / key[1], law, rail_route)

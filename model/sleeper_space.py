@@ -159,10 +159,10 @@ def _parity_split(base_L: np.ndarray, W_L: np.ndarray, Q_L: np.ndarray, h: int):
     return np.argsort(second, kind="stable"), int(np.count_nonzero(~second))
 
 
-def sleeper_space_rail(D: np.ndarray, Phi: np.ndarray, K_f: np.ndarray, layout) -> SleeperSpaceRail:
-    """The sleeper-space pieces of H = (D + Φᵀ K_f Φ)⁻¹ for the foundation `layout`."""
+def sleeper_space_rail(D: np.ndarray, Phi: np.ndarray, K_f: np.ndarray, layout, fold: Fold) -> SleeperSpaceRail:
+    """The sleeper-space pieces of H = (D + Φᵀ K_f Φ)⁻¹ for the foundation `layout`, with `fold` Φ's
+    (`fold_columns`)."""
     arrow = Arrow.of(D)
-    fold = fold_columns(Phi)
     W = Phi @ arrow.solve(Phi.T)
     W = 0.5 * (W + W.T)
     Q = np.linalg.solve(np.eye(K_f.shape[0]) + K_f @ W, K_f)  # (K_f⁻¹ + W)⁻¹ without inverting K_f

@@ -172,7 +172,8 @@ def rows_dot_add(AT, x, y):
 
 @kernel
 def rows_times(XT, A, YT):
-    """YT = XT A: the columns X (stored as the rows of XT) times Aᵀ, for any A."""
+    """YT = XT A, i.e. Aᵀ times the columns X stored as the rows of XT, for any A (`symmetric_times`
+    walks the rows of a symmetric A instead, as its own columns)."""
     if A.shape[0] * A.shape[1] >= BLAS_MIN_ENTRIES:
         np.dot(XT, A, YT)
         return

@@ -21,7 +21,7 @@ from .chain import chain_solve_rows, factor_parts, sleeper_compliance
 from .contact_laws import HERTZ, ContactLaw
 from .foundation_layout import MIRROR, FoundationLayout
 from .layer_chain import INV_S_PP, LOAD
-from .sleeper_space import DENSE_H, SLEEPER_SPACE, cheaper_route, fold_columns, sleeper_space_rail
+from .sleeper_space import DENSE_H, SLEEPER_SPACE, cheaper_route, sleeper_space_rail
 from .step_loop import ContactOps, FoundationOps, RailOps, SupportOps, VehicleOps
 from .system import System
 from .vehicle import WHEELS
@@ -193,7 +193,7 @@ def rail_operators(
         "k": int(rail.n_harmonics),
     }
     if route == SLEEPER_SPACE:
-        ss = sleeper_space_rail(D, Phi, K_f, layout)
+        ss = sleeper_space_rail(D, Phi, K_f, layout, system.sleeper_fold)
         order = np.arange(n_z)
         ops = RailOps(
             route=SLEEPER_SPACE, H_even=empty2, H_odd=empty2, order=order, probe_pos=order,
@@ -220,7 +220,7 @@ def rail_operators(
 
 def choose_rail_route(system: System, layout: FoundationLayout, law: ContactLaw) -> int:
     """The cheaper of the two routes for this track (sleeper_space.cheaper_route)."""
-    n_base = fold_columns(system.sleeper_basis).base.shape[1]
+    n_base = system.sleeper_fold.base.shape[1]
     symmetric = layout.kind == MIRROR and system.sleeper_props.is_mirror_symmetric()
     return cheaper_route(system.n_rail, system.n_sleepers, n_base, symmetric, len(WHEELS), law.rigid)
 

@@ -26,6 +26,7 @@ from .layer_chain import LayerCouplings, layer_couplings
 from .parameters import Scenario
 from .rail_basis import rail_basis
 from .rail_matrices import rail_mass_matrix, rail_stiffness_matrix, rail_weight_load
+from .sleeper_space import Fold, fold_columns
 from .springs import assemble, gram
 from .track import SleeperProperties, sleeper_properties
 
@@ -90,6 +91,11 @@ class System:
     def hanging_vectors(self) -> np.ndarray:
         """(n_h, n_dofs) rows d with d·q = y_s − y_b at each hanging sleeper (hanging.py)."""
         return self.hanging.vectors(self.n_dofs, self.sleepers.start, self.ballast.start)
+
+    @cached_property
+    def sleeper_fold(self) -> Fold:
+        """Φ_s folded by the harmonics' aliasing at the sleepers (sleeper_space.fold_columns)."""
+        return fold_columns(self.sleeper_basis)
 
     def rail_basis_at(self, x_m, derivative: int = 0) -> np.ndarray:
         rail = self.scenario.rail

@@ -82,7 +82,10 @@ def _with_force(force):
     n = min(len(res.t_s), len(force))
     f = np.tile(np.full(n, 1e5)[:, None], (1, 4))
     f[:, : force.shape[1]] = force[:n]
-    return dataclasses.replace(res, t_s=res.t_s[:n], contact_force_N=f)
+    # the step extremes follow the new force (Result fills them from it when None)
+    return dataclasses.replace(
+        res, t_s=res.t_s[:n], contact_force_N=f, contact_force_step_max_N=None, contact_force_step_min_N=None
+    )
 
 
 def test_a_loss_seen_at_one_sample_has_a_start_before_its_end():

@@ -24,7 +24,7 @@ from .parameters import Scenario
 from .result import VEHICLE_DOFS, Result
 from .simulate import simulate
 from .static import static_solution
-from .timestep import automatic_time_step
+from .timestep import uniform_time_step
 
 REFERENCE_MODEL = 2
 _VEHICLE_OUTPUTS = ("theta_b2", "y_c", "theta_c", "y_b1", "y_b2")
@@ -164,7 +164,7 @@ def compared_scenarios(scenario: Scenario, models=(1, 2)) -> dict:
     """{model: scenario} with one shared time step: the scenario's `run.dt_s` if given, else the
     smallest of the models' automatic steps (each resolves its own contact mode)."""
     per_model = {model: scenario.with_overrides({"run.model": model}) for model in models}
-    dt = scenario.run.dt_s or min(automatic_time_step(s) for s in per_model.values())
+    dt = scenario.run.dt_s or min(uniform_time_step(s) for s in per_model.values())
     return {model: s.with_overrides({"run.dt_s": dt}) for model, s in per_model.items()}
 
 

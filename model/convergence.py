@@ -15,7 +15,7 @@ import math
 import numpy as np
 
 from .parameters import Scenario
-from .timestep import coarse_time_scales, resolved_time_scales
+from .timestep import coarse_time_scales, contact_period_s, resolved_time_scales
 
 
 def _worst_period_error(scales: dict, dt_s: float) -> tuple[float, str | None]:
@@ -29,7 +29,8 @@ def _worst_period_error(scales: dict, dt_s: float) -> tuple[float, str | None]:
 
 def a_priori_error(result) -> dict:
     """{method, relative, time_scale}: the largest period error of the resolved time scales at dt; a
-    two-rate run (step_schedule.py) adds the same for its long step and the scales it resolves."""
+    two-rate run (step_schedule.py) adds the same for its long step and the scales it resolves, and
+    for the ring-down's substeps and the contact mode where they resolve it."""
     worst, what = _worst_period_error(resolved_time_scales(result.scenario), result.dt_s)
     out = {"method": "a priori: period error (ω·dt)²/12 of the fastest resolved time scale",
            "relative": worst, "time_scale": what}  # fmt: skip
@@ -37,6 +38,11 @@ def a_priori_error(result) -> dict:
     if coarse_dt:
         worst, what = _worst_period_error(coarse_time_scales(result.scenario), coarse_dt)
         out["long_steps"] = {"dt_s": coarse_dt, "relative": worst, "time_scale": what}
+        out["relative"] = max(out["relative"], worst)
+    ring_dt = result.info.get("ring_down_dt_s")
+    if ring_dt:  # the contact mode, left to the ring-down's substeps (timestep.substeps)
+        worst, what = _worst_period_error({"contact mode period": contact_period_s(result.scenario)}, ring_dt)
+        out["ring_down"] = {"dt_s": ring_dt, "relative": worst, "time_scale": what}
         out["relative"] = max(out["relative"], worst)
     return out
 

@@ -1,8 +1,10 @@
 """What a run will cost before it starts: time steps, memory of its histories, and seconds.
 
 The command line and the explorer use this one estimate to warn about (or refuse) a run
-before any work is done. Seconds are a rough figure for one core of a typical machine: the
-per-step work grows with the rail products (∝ n_z²) and the foundation sweeps (∝ N).
+before any work is done. Seconds are a rough figure for one core of a typical machine, counted
+over the steps the run will take (step_schedule.run_plan: long steps, substeps): the per-step work
+grows with the rail products of the cheaper route (sleeper_space.rail_multiply_adds), the rail's
+coordinates (probes, updates) and the foundation sweeps (∝ N); each record row costs its writes.
 """
 
 from __future__ import annotations
@@ -10,13 +12,20 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from .contact_laws import contact_law
 from .parameters import Scenario
+from .sleeper_space import rail_multiply_adds
+from .step_schedule import run_plan
 from .timestep import checked_time_step
+from .vehicle import WHEELS
 
 BYTES_PER_FLOAT = 8
+# fitted to the solver's wall time per step at k = 10-600 (benchmarks/solver_bench.py's machine)
 SECONDS_PER_STEP_FIXED = 1.5e-6  # vehicle, contacts, bookkeeping
-SECONDS_PER_RAIL_COORD_SQUARED = 4e-10  # the condensed rail operator's products, per n_z² and step
-SECONDS_PER_SLEEPER = 1.5e-8  # foundation sweeps and records, per sleeper and step
+SECONDS_PER_MULTIPLY_ADD = 4e-11  # the rail products
+SECONDS_PER_RAIL_COORD = 5e-8  # probes, back-substitution, Newmark updates, per rail coordinate
+SECONDS_PER_SLEEPER = 3e-8  # foundation sweeps, per sleeper
+SECONDS_PER_RECORD_FLOAT = 2e-9  # a record row's writes and a long step's interpolated rows
 
 
 @dataclass(frozen=True)
@@ -49,12 +58,21 @@ def estimate_cost(scenario: Scenario) -> RunCost:
     n_sleepers = round(scenario.rail.length_m / scenario.foundation.sleeper_spacing_m)
     per_step_floats = n_z + 3 * n_sleepers + 30
     history = BYTES_PER_FLOAT * (n_steps + 1) * per_step_floats
-    per_step_s = SECONDS_PER_STEP_FIXED + SECONDS_PER_RAIL_COORD_SQUARED * n_z**2 + SECONDS_PER_SLEEPER * n_sleepers
+    steps = run_plan(scenario, scenario.run.duration_s / n_steps, n_steps, scenario.run.dt_s is None).steps
+    symmetric = not scenario.zones and not scenario.hanging_sleepers
+    multiply_adds = min(rail_multiply_adds(n_z, n_sleepers, min(n_z, n_sleepers + 2), symmetric, len(WHEELS),
+                                           contact_law(scenario.run.model).rigid))  # fmt: skip
+    per_step_s = (
+        SECONDS_PER_STEP_FIXED
+        + SECONDS_PER_MULTIPLY_ADD * multiply_adds
+        + SECONDS_PER_RAIL_COORD * n_z
+        + SECONDS_PER_SLEEPER * n_sleepers
+    )
     return RunCost(
         n_steps=n_steps,
         dt_s=scenario.run.duration_s / n_steps,
         n_rail_coords=n_z,
         n_sleepers=n_sleepers,
         history_bytes=int(history),
-        seconds=n_steps * per_step_s,
+        seconds=steps * per_step_s + (n_steps + 1) * per_step_floats * SECONDS_PER_RECORD_FLOAT,
     )

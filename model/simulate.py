@@ -14,16 +14,16 @@ from . import contact
 from . import foundation as fnd
 from .contact_laws import HERTZ, contact_law
 from .errors import DivergenceError, ParameterError
-from .irregularity import flat_drop_m, rail_profile, wheel_irregularities
+from .irregularity import rail_profile, wheel_irregularities
 from .parameters import Scenario
 from .result import Result
 from .static import static_solution
 from .step_kernels import to_predictors
 from .step_loop import DIVERGED, NO_CONTACT_CONVERGENCE, OK, Excitation, LoopState, Record, advance_steps
-from .step_schedule import IMPACT_CONTACT_PERIODS, RING_CONTACT_PERIODS, Segment, convert_predictors, step_schedule
+from .step_schedule import IMPACT_CONTACT_PERIODS, RING_CONTACT_PERIODS, convert_predictors, run_plan
 from .stepping import Stepper, build_stepper
 from .system import System, build_system, check_fits_in_memory
-from .timestep import checked_time_step, contact_period_s, impact_substeps
+from .timestep import checked_time_step
 from .vehicle import WHEELS, wheel_positions
 
 PROGRESS_CHUNKS = 100  # a run with a progress callback reports about this many times
@@ -208,16 +208,10 @@ def integrate(
     x_w = wheel_positions(scenario.vehicle, run.start_position_m + run.speed_m_s * t)
     profile = rail_profile(scenario.roughness, scenario.rail.length_m)
     automatic = (dt_s is None or not long_steps) and run.dt_s is None
-    flat_active = flat_drop_m(scenario.flat, scenario.vehicle.wheel_radius_m, run.speed_m_s, t,
-                              scenario.flat.rolling_for(model)) > 0  # fmt: skip
-    plan = (
-        step_schedule(scenario, dt, flat_active, contact_period_s(scenario), impact_substeps(scenario, dt * refine),
-                      long_steps=long_steps, refine=refine, impact_periods=impact_periods)
-        if automatic
-        else [Segment(0, n_steps, 1)]
-    )  # fmt: skip
-    # the excitation on the substeps' grid, per_row points per record row (the rows' own among them)
-    per_row = max(seg.substeps for seg in plan)
+    planned = run_plan(scenario, dt, n_steps, automatic, refine, long_steps, impact_periods)
+    plan, ring_substeps, impact_substeps = planned
+    # the excitation on a grid every substep lies on, per_row points per record row (the rows' own among them)
+    per_row = math.lcm(*{seg.substeps for seg in plan})
     t_e = np.arange(n_steps * per_row + 1) * (dt / per_row) if per_row > 1 else t
     x_e = wheel_positions(scenario.vehicle, run.start_position_m + run.speed_m_s * t_e) if per_row > 1 else x_w
     r_e, rd_e, rdd_e = wheel_irregularities(
@@ -278,7 +272,7 @@ def integrate(
         r=np.ascontiguousarray(r_e), rd=np.ascontiguousarray(rd_e), rdd=np.ascontiguousarray(rdd_e),
     )  # fmt: skip
     last, status = _march(steppers, plan, system, excitation, state, record, n_steps, progress, progress_reports)
-    steps_taken = sum(seg.steps for seg in plan)
+    steps_taken = planned.steps
     long_dt = max(seg.step_rows for seg in plan) * dt
     impact_dt = min(seg.step_rows for seg in plan) * dt
     steps_said = (
@@ -287,8 +281,8 @@ def integrate(
         + (f", impact steps of {impact_dt:.3g} s" if impact_dt < dt else "")
     )
     on_long = status == OK and _contact_lost_where(plan, record.mu_min, lambda seg: seg.stride > 1)
-    on_plain = (status == OK and per_row > 1 and law.code == HERTZ
-                and _contact_lost_where(plan, record.mu_min, lambda seg: seg.substeps == 1))  # fmt: skip
+    on_plain = (status == OK and impact_substeps > ring_substeps and law.code == HERTZ
+                and _contact_lost_where(plan, record.mu_min, lambda seg: seg.substeps < impact_substeps))  # fmt: skip
     if on_long or (on_plain and impact_periods < math.inf):
         # a flight the windows did not foresee (step_schedule.py): its landing needs the fine step, and
         # for Hertz the impact's substeps, over wider windows (then everywhere after the first passage)
@@ -338,6 +332,7 @@ def integrate(
             "time_steps_taken": steps_taken,
             **({"coarse_dt_s": long_dt} if long_dt > dt else {}),
             **({"impact_dt_s": impact_dt} if impact_dt < dt else {}),
+            **({"ring_down_dt_s": dt / ring_substeps} if ring_substeps > 1 else {}),
         },
     )
 

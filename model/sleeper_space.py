@@ -194,8 +194,11 @@ def sleeper_space_rail(D: np.ndarray, Phi: np.ndarray, K_f: np.ndarray, layout, 
     )
 
 
-def cheaper_route(n_rail: int, n_sleepers: int, n_base: int, symmetric: bool, n_wheels: int, rigid: bool) -> int:
-    """DENSE_H or SLEEPER_SPACE, by the multiply-adds of one step's rail products.
+def rail_multiply_adds(
+    n_rail: int, n_sleepers: int, n_base: int, symmetric: bool, n_wheels: int, rigid: bool
+) -> tuple[float, float]:
+    """(dense H, sleeper space): the multiply-adds of one step's rail products on each route, the
+    sleeper space's weighted by SLEEPER_SPACE_RELATIVE_COST.
 
     Dense: H (whole, or its two halves on a symmetric track) times the 1 + n_w right-hand sides, and
     the sleeper maps Φ and Φᵀ. Sleeper space: Φ_base times 1 + n_probes folded columns, W and Q times
@@ -207,5 +210,10 @@ def cheaper_route(n_rail: int, n_sleepers: int, n_base: int, symmetric: bool, n_
     dense = columns * h_entries + maps
     halves = 0.5 if symmetric else 1.0  # Φ_base, W and Q split into two diagonal blocks
     products = halves * ((2 + n_probes) * n_sleepers * n_base + (3 + n_wheels) * n_sleepers**2)
-    sleeper = SLEEPER_SPACE_RELATIVE_COST * (products + 30 * n_rail)
+    return dense, SLEEPER_SPACE_RELATIVE_COST * (products + 30 * n_rail)
+
+
+def cheaper_route(n_rail: int, n_sleepers: int, n_base: int, symmetric: bool, n_wheels: int, rigid: bool) -> int:
+    """DENSE_H or SLEEPER_SPACE, by `rail_multiply_adds`."""
+    dense, sleeper = rail_multiply_adds(n_rail, n_sleepers, n_base, symmetric, n_wheels, rigid)
     return SLEEPER_SPACE if sleeper < dense else DENSE_H

@@ -16,9 +16,10 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .irregularity import flat_drop_m
 from .parameters import Scenario
 from .step_kernels import from_predictors, to_predictors
-from .timestep import coarse_time_step
+from .timestep import coarse_time_step, contact_period_s, substeps
 
 LEAD_COARSE_STEPS = 2  # fine steps start this many long steps before the flat reaches the contact
 RING_CONTACT_PERIODS = 10  # ... and go on this many periods of the contact mode after it has passed
@@ -92,11 +93,11 @@ def segments(fine: np.ndarray, stride: int) -> list[Segment]:
     return merged
 
 
-def with_substeps(plan: list[Segment], impact: np.ndarray, substeps: int) -> list[Segment]:
+def with_substeps(plan: list[Segment], impact: np.ndarray, substeps: int, ring_substeps: int = 1) -> list[Segment]:
     """The fine segments split where `impact` (one per row) holds a row a step ends on, those rows
-    taken in `substeps` Newmark steps each."""
-    if substeps == 1 or not impact.any():
-        return plan
+    taken in `substeps` Newmark steps each and the other fine rows in `ring_substeps`."""
+    if substeps == ring_substeps or not impact.any():
+        return [seg if seg.stride != 1 else Segment(seg.start, seg.stop, 1, ring_substeps) for seg in plan]
     out: list[Segment] = []
     for seg in plan:
         if seg.stride != 1:
@@ -108,18 +109,19 @@ def with_substeps(plan: list[Segment], impact: np.ndarray, substeps: int) -> lis
             stop = row + 1
             while stop < seg.stop and bool(impact[stop + 1]) == fine:
                 stop += 1
-            out.append(Segment(row, stop, 1, substeps if fine else 1))
+            out.append(Segment(row, stop, 1, substeps if fine else ring_substeps))
             row = stop
     return out
 
 
 def step_schedule(
     scenario: Scenario, dt_s: float, flat_active: np.ndarray, contact_period_s: float, substeps: int = 1,
-    long_steps: bool = True, refine: int = 1, impact_periods: float = IMPACT_CONTACT_PERIODS,
+    ring_substeps: int = 1, long_steps: bool = True, refine: int = 1, impact_periods: float = IMPACT_CONTACT_PERIODS,
 ) -> list[Segment]:  # fmt: skip
     """The segments of a run with record step `dt_s` (automatic): long steps of the coarse rule
     away from the flat's passages, when they are at least MIN_STRIDE fine ones (and `long_steps`); over
-    each passage and `impact_periods` contact periods after it, `substeps` steps per record row. A hanging
+    each passage and `impact_periods` contact periods after it, `substeps` steps per record row, and
+    `ring_substeps` on the other fine rows (timestep.substeps). A hanging
     sleeper's support closes under every passing wheel, an impact no window foresees: such a run
     takes no long steps. `refine` divides the long step as the caller divided `dt_s`."""
     n_steps = flat_active.shape[0] - 1
@@ -127,10 +129,37 @@ def step_schedule(
     impact = fine_rows(flat_active, 0, after, 0)
     stride = int(math.floor(coarse_time_step(scenario) / refine / dt_s + 1e-9))
     if not long_steps or stride < MIN_STRIDE or not flat_active.any() or scenario.hanging_sleepers:
-        return with_substeps([Segment(0, n_steps, 1)], impact, substeps)
+        return with_substeps([Segment(0, n_steps, 1)], impact, substeps, ring_substeps)
     lead = LEAD_COARSE_STEPS * stride
     ring = int(math.ceil(RING_CONTACT_PERIODS * contact_period_s / dt_s))
-    return with_substeps(segments(fine_rows(flat_active, lead, ring), stride), impact, substeps)
+    return with_substeps(segments(fine_rows(flat_active, lead, ring), stride), impact, substeps, ring_substeps)
+
+
+class RunPlan(NamedTuple):
+    segments: list[Segment]
+    ring_substeps: int  # timestep.substeps
+    impact_substeps: int
+
+    @property
+    def steps(self) -> int:
+        """Newmark steps the run takes."""
+        return sum(seg.steps for seg in self.segments)
+
+
+def run_plan(scenario: Scenario, dt_s: float, n_steps: int, automatic: bool = True, refine: int = 1,
+             long_steps: bool = True, impact_periods: float = IMPACT_CONTACT_PERIODS) -> RunPlan:  # fmt: skip
+    """The steps of a run of `n_steps` record rows of `dt_s`: `step_schedule` if the step is
+    `automatic` (`refine`: see simulate.integrate), else one step throughout."""
+    if not automatic:
+        return RunPlan([Segment(0, n_steps, 1)], 1, 1)
+    run = scenario.run
+    t = np.arange(n_steps + 1) * dt_s
+    rolling = scenario.flat.rolling_for(run.model)
+    flat_active = flat_drop_m(scenario.flat, scenario.vehicle.wheel_radius_m, run.speed_m_s, t, rolling) > 0
+    ring, impact = substeps(scenario, dt_s * refine)
+    plan = step_schedule(scenario, dt_s, flat_active, contact_period_s(scenario), impact, ring,
+                         long_steps=long_steps, refine=refine, impact_periods=impact_periods)  # fmt: skip
+    return RunPlan(plan, ring, impact)
 
 
 def convert_predictors(triples, dt_from: float, dt_to: float) -> None:

@@ -31,6 +31,17 @@ MAX_DT_S = 2e-3  # also the step of a run at rest (V = 0)
 IMPACT_STEPS_PER_CONTACT_PERIOD = 96
 IMPACT_STEPS_PER_FLAT = {"spring": 28, "hertz": 112, "rigid": 56}
 IMPACT_STEPS_PER_CONTACT_PERIOD_RIGID = 192
+# The rolling wheel's centre turns from falling to rising where it pivots over the flat (a kink of
+# its path for a sharp flat): on Hertz's stiff contact the error of a step across that turn grows
+# with dt · (the centre's velocity swing V·L_f/R); the step keeps it to this fraction of the static
+# compression (deep and sharp flats at speed: their landing peaks moved by ±1.4 % of the static load
+# with the step's phase at the rules above alone, benchmarks/README.md).
+IMPACT_KINK_COMPRESSION_FRACTION = 0.5
+
+
+def static_wheel_load_N(scenario: Scenario) -> float:
+    """The vehicle's weight shared by its four wheels."""
+    return scenario.vehicle.total_mass_kg * scenario.run.gravity_m_s2 / 4
 
 
 def contact_mode_stiffness_N_m(scenario: Scenario) -> float:
@@ -41,8 +52,7 @@ def contact_mode_stiffness_N_m(scenario: Scenario) -> float:
     if law.rigid:
         return scenario.foundation.pad_stiffness_N_m
     if law.code == HERTZ:
-        load = v.total_mass_kg * run.gravity_m_s2 / 4
-        return 1.5 * max(load, 1.0) ** (1 / 3) / law.flexibility(v)
+        return 1.5 * max(static_wheel_load_N(scenario), 1.0) ** (1 / 3) / law.flexibility(v)
     return v.contact_stiffness_N_m
 
 
@@ -69,9 +79,36 @@ def _limits(scenario: Scenario) -> dict[str, tuple[float, float]]:
     return scales
 
 
-def automatic_time_step(scenario: Scenario) -> float:
-    """The largest step that resolves every time scale of `scenario` with its automatic step count."""
+def _substeps_resolve_contact_mode(scenario: Scenario) -> bool:
+    """Whether the record step may leave the contact mode to substeps: on a smooth rail only an impact
+    excites a stiff contact's mode (`_coarse_limits`), and with a flat on a rail fine enough for
+    substeps (`impact_substeps`) the impact and its ring-down take them."""
+    return (
+        "contact mode period" not in _coarse_limits(scenario)
+        and scenario.run.speed_m_s > 0
+        and scenario.flat.depth_m > 0
+        and resolves_sleeper_spacing(scenario.rail, n_sleepers(scenario.rail, scenario.foundation))
+    )
+
+
+def _record_limits(scenario: Scenario) -> dict[str, tuple[float, float]]:
+    """`_limits` without the contact mode where substeps resolve it (`_substeps_resolve_contact_mode`)."""
+    limits = _limits(scenario)
+    if _substeps_resolve_contact_mode(scenario):
+        limits.pop("contact mode period")
+    return limits
+
+
+def uniform_time_step(scenario: Scenario) -> float:
+    """The largest step that resolves every time scale of `scenario` with its automatic step count,
+    taken throughout: the step of a run given one `run.dt_s` (model comparisons share it)."""
     return min([MAX_DT_S] + [duration / n for duration, n in _limits(scenario).values()])
+
+
+def automatic_time_step(scenario: Scenario) -> float:
+    """The record step of an automatic run: `uniform_time_step`, or longer where the impact's and the
+    ring-down's substeps resolve the contact mode (`ring_down_substeps`)."""
+    return min([MAX_DT_S] + [duration / n for duration, n in _record_limits(scenario).values()])
 
 
 def _coarse_limits(scenario: Scenario) -> dict[str, tuple[float, float]]:
@@ -96,24 +133,40 @@ def coarse_time_scales(scenario: Scenario) -> dict[str, float]:
 
 def impact_time_step(scenario: Scenario) -> float:
     """The largest step that resolves a flat's impact: IMPACT_STEPS_PER_CONTACT_PERIOD per contact
-    period and IMPACT_STEPS_PER_FLAT per passage of the flat (by law)."""
+    period and IMPACT_STEPS_PER_FLAT per passage of the flat (by law); for Hertz also the turn of the
+    wheel centre's path over the flat (IMPACT_KINK_COMPRESSION_FRACTION)."""
     law = contact_law(scenario.run.model)
     kind = "rigid" if law.rigid else ("hertz" if law.code == HERTZ else "spring")
     per_period = IMPACT_STEPS_PER_CONTACT_PERIOD_RIGID if law.rigid else IMPACT_STEPS_PER_CONTACT_PERIOD
     steps = [contact_period_s(scenario) / per_period]
-    speed = scenario.run.speed_m_s
+    speed, v = scenario.run.speed_m_s, scenario.vehicle
     if speed > 0 and scenario.flat.depth_m > 0:
-        chord = flat_chord_length_m(scenario.flat.depth_m, scenario.vehicle.wheel_radius_m)
+        chord = flat_chord_length_m(scenario.flat.depth_m, v.wheel_radius_m)
         steps.append(chord / speed / IMPACT_STEPS_PER_FLAT[kind])
+        if law.code == HERTZ:
+            compression = law.flexibility(v) * static_wheel_load_N(scenario) ** (2 / 3)
+            swing = speed * chord / v.wheel_radius_m
+            steps.append(IMPACT_KINK_COMPRESSION_FRACTION * compression / swing)
     return min(steps)
 
 
-def impact_substeps(scenario: Scenario, dt_s: float) -> int:
-    """Newmark steps per record row of `dt_s` over a flat's impact (1: the record's step is fine enough,
-    or the rail is too coarse for the impact's accuracy to mean anything, as the paper's k = 10)."""
+def substeps(scenario: Scenario, dt_s: float) -> tuple[int, int]:
+    """(ring-down, impact) Newmark steps per record row of `dt_s`. Impact rows (a flat's passage and
+    what follows, step_schedule.py) take steps of `impact_time_step`; ring-down rows take
+    STEPS_PER_CONTACT_PERIOD per contact period where the record step leaves the contact mode to them.
+    (1, 1) where the rail is too coarse for the impact's accuracy to mean anything, as the paper's k = 10."""
     if not resolves_sleeper_spacing(scenario.rail, n_sleepers(scenario.rail, scenario.foundation)):
-        return 1
-    return max(1, math.ceil(dt_s / impact_time_step(scenario) - 1e-9))
+        return 1, 1
+    impact = max(1, math.ceil(dt_s / impact_time_step(scenario) - 1e-9))
+    ring = 1
+    if _substeps_resolve_contact_mode(scenario):
+        ring = max(1, math.ceil(dt_s * STEPS_PER_CONTACT_PERIOD / contact_period_s(scenario) - 1e-9))
+    return ring, max(ring, impact)
+
+
+def impact_substeps(scenario: Scenario, dt_s: float) -> int:
+    """Newmark steps per record row of `dt_s` over a flat's impact (`substeps`)."""
+    return substeps(scenario, dt_s)[1]
 
 
 def checked_time_step(scenario: Scenario) -> float:
@@ -138,5 +191,5 @@ def checked_time_step(scenario: Scenario) -> float:
 
 
 def resolved_time_scales(scenario: Scenario) -> dict[str, float]:
-    """{time scale: its duration [s]} of every scale the step must resolve (see `_limits`)."""
-    return {what: duration for what, (duration, _) in _limits(scenario).items()}
+    """{time scale: its duration [s]} of every scale the record step must resolve (`_record_limits`)."""
+    return {what: duration for what, (duration, _) in _record_limits(scenario).items()}

@@ -11,7 +11,7 @@ import threading
 import pytest
 from servers import WAIT_S, wait_for
 
-from vti.explorer.speed_sweep import MAX_POINT_SECONDS, SpeedSweep
+from vti.explorer.speed_sweep import SpeedSweep
 from vti.model import preset
 from vti.model.cost import estimate_cost
 from vti.model.speed_sweep import SpeedPoint, speed_scenario
@@ -119,9 +119,15 @@ def test_cancel_stops_the_sweep_and_marks_its_chart_as_the_previous_settings(swe
     assert [p.speed_kmh for p in last.points] == [5.0]
 
 
-def test_speeds_whose_runs_are_estimated_too_long_are_left_out_and_named(sweep_of):
-    scenario = preset("converged", {"rail.n_harmonics": 400, "run.model": "hertz"})  # the explorer's largest k
-    slow = [v for v in SPEEDS if estimate_cost(speed_scenario(scenario, v)).seconds > MAX_POINT_SECONDS]
+def test_speeds_whose_runs_are_estimated_too_long_are_left_out_and_named(sweep_of, monkeypatch):
+    """With a limit between the estimates of the slowest and the fastest speed (the explorer's largest
+    k on Hertz costs about 1.2 s at 5 km/h and 0.1 s at 40 km/h, below its limit)."""
+    import vti.explorer.speed_sweep as explorer_sweep
+
+    limit_s = 0.5
+    monkeypatch.setattr(explorer_sweep, "MAX_POINT_SECONDS", limit_s)
+    scenario = preset("converged", {"rail.n_harmonics": 400, "run.model": "hertz"})
+    slow = [v for v in SPEEDS if estimate_cost(speed_scenario(scenario, v)).seconds > limit_s]
     assert slow and len(slow) < len(SPEEDS)
     runs, views = FakeRuns(), Views()
     sweep = sweep_of(runs, views)
@@ -129,7 +135,7 @@ def test_speeds_whose_runs_are_estimated_too_long_are_left_out_and_named(sweep_o
     assert sweep.wait_idle(WAIT_S)
     last = views.snapshot()[-1]
     assert sorted(last.skipped) == slow and [c[1] for c in runs.calls] == [v for v in SPEEDS if v not in slow]
-    assert f"{slow[0]:g} km/h (estimated" in last.note() and f"above the {MAX_POINT_SECONDS:g} s" in last.note()
+    assert f"{slow[0]:g} km/h (estimated" in last.note() and f"above the {limit_s:g} s" in last.note()
 
 
 def test_points_already_computed_are_drawn_from_the_cache(sweep_of):

@@ -82,13 +82,13 @@ def test_two_rate_run_agrees_with_the_fine_step_throughout(speed_kmh):
 
 def _schedules_asked(monkeypatch) -> list[dict]:
     """The (long_steps, impact_periods) of every step_schedule a run asks for, in order."""
-    asked, schedule = [], simulate_module.step_schedule
+    asked, schedule = [], ss.step_schedule
 
     def spy(*args, **kwargs):
         asked.append({k: kwargs[k] for k in ("long_steps", "impact_periods")})
         return schedule(*args, **kwargs)
 
-    monkeypatch.setattr(simulate_module, "step_schedule", spy)
+    monkeypatch.setattr(ss, "step_schedule", spy)
     return asked
 
 
@@ -98,7 +98,7 @@ def test_a_flight_outside_the_windows_drops_the_long_steps_and_widens_the_subste
     over wider windows, and its result is that run's: the wheel flies, no long step in it."""
     monkeypatch.setattr(ss, "RING_CONTACT_PERIODS", 0.0)
     asked = _schedules_asked(monkeypatch)
-    scenario = hertz_pass(**{"run.speed_kmh": 150.0, "flat.depth_mm": 3.0, "flat.shape": "sharp"})
+    scenario = hertz_pass(**{"run.speed_kmh": 150.0, "flat.depth_mm": 2.0, "flat.shape": "sharp"})
     result = integrate(scenario, impact_periods=0.0)
     assert asked[0] == {"long_steps": True, "impact_periods": 0.0}
     assert asked[1] == {"long_steps": False, "impact_periods": simulate_module.RING_CONTACT_PERIODS}
@@ -111,7 +111,7 @@ def test_a_flight_beyond_the_impacts_substeps_widens_them(monkeypatch):
     10 contact periods on): the wheel is still in flight after the substeps, so the run is redone
     with them over the ring-down windows, keeping its long steps."""
     asked = _schedules_asked(monkeypatch)
-    scenario = hertz_pass(**{"run.speed_kmh": 150.0, "flat.depth_mm": 3.0, "flat.shape": "sharp"})
+    scenario = hertz_pass(**{"run.speed_kmh": 150.0, "flat.depth_mm": 2.0, "flat.shape": "sharp"})
     result = integrate(scenario, impact_periods=0.0)
     assert asked[:2] == [{"long_steps": True, "impact_periods": 0.0},
                          {"long_steps": True, "impact_periods": simulate_module.RING_CONTACT_PERIODS}]  # fmt: skip
@@ -129,18 +129,22 @@ def test_no_long_steps_where_the_coarse_rule_gains_nothing():
 
 
 def test_substeps_everywhere_are_the_single_rate_run_at_the_substep(monkeypatch):
-    """Four Newmark steps per record row equal the run whose record step is a quarter as long, at
-    every fourth row of it (the excitation on the substeps' grid, the record only at rows)."""
+    """n Newmark steps per record row equal the run whose record step is n times shorter, at every
+    n-th row of it (the excitation on the substeps' grid, the record only at rows)."""
     scenario = hertz_pass(**{"run.travel_m": 1.0, "flat.first_impact_m": 0.3})
     plan_with = ss.with_substeps
-    monkeypatch.setattr(ss, "with_substeps", lambda plan, impact, n: plan_with(plan, np.ones_like(impact), n))
+    monkeypatch.setattr(ss, "with_substeps", lambda plan, impact, n, ring: plan_with(plan, np.ones_like(impact), n, n))
     substeps = integrate(scenario, long_steps=False)
-    quarter = simulate(scenario.with_overrides({"run.dt_s": substeps.dt_s / 4}))
-    assert substeps.info["impact_dt_s"] == pytest.approx(substeps.dt_s / 4)
-    assert np.allclose(substeps.contact_force_N, quarter.contact_force_N[::4], rtol=0, atol=1e-6)
-    assert np.allclose(substeps.rail_coords, quarter.rail_coords[::4], rtol=0, atol=1e-15)
-    # the extremes between rows are the quarter run's own
-    assert np.allclose(substeps.contact_force_step_max_N[1:], quarter.contact_force_N[1:].reshape(-1, 4, 4).max(axis=1))
+    n = round(substeps.dt_s / substeps.info["impact_dt_s"])
+    assert n > 1 and substeps.info["impact_dt_s"] == pytest.approx(substeps.dt_s / n)
+    fine = simulate(scenario.with_overrides({"run.dt_s": substeps.dt_s / n}))
+    # to rounding: 1e-3 N is 1e-8 of the wheel load, 1e-12 m of the Hertz compression
+    assert np.allclose(substeps.contact_force_N, fine.contact_force_N[::n], rtol=0, atol=1e-3)
+    assert np.allclose(substeps.rail_coords, fine.rail_coords[::n], rtol=0, atol=1e-12)
+    # the extremes between rows are the fine run's own
+    assert np.allclose(
+        substeps.contact_force_step_max_N[1:], fine.contact_force_N[1:].reshape(-1, n, 4).max(axis=1), rtol=0, atol=1e-3
+    )
 
 
 @pytest.mark.parametrize("zones", [(), (Zone(30.0, 34.0, {"subgrade_factor": 0.1}),)], ids=["uniform", "soft spot"])

@@ -274,13 +274,18 @@ def integrate(
     last, status = _march(steppers, plan, system, excitation, state, record, n_steps, progress, progress_reports)
     steps_taken = planned.steps
     long_dt = max(seg.step_rows for seg in plan) * dt
+
+    def is_long(seg) -> bool:  # a step longer than the fine (ring-down) one
+        return seg.step_rows * ring_substeps > 1
+
+    has_long = any(is_long(seg) for seg in plan)
     impact_dt = min(seg.step_rows for seg in plan) * dt
     steps_said = (
         f"dt = {dt:.3g} s"
-        + (f", long steps of {long_dt:.3g} s" if long_dt > dt else "")
+        + (f", long steps of {long_dt:.3g} s" if has_long else "")
         + (f", impact steps of {impact_dt:.3g} s" if impact_dt < dt else "")
     )
-    on_long = status == OK and _contact_lost_where(plan, record.mu_min, lambda seg: seg.stride > 1)
+    on_long = status == OK and _contact_lost_where(plan, record.mu_min, is_long)
     on_plain = (status == OK and impact_substeps > ring_substeps and law.code == HERTZ
                 and _contact_lost_where(plan, record.mu_min, lambda seg: seg.substeps < impact_substeps))  # fmt: skip
     if on_long or (on_plain and impact_periods < math.inf):
@@ -330,7 +335,7 @@ def integrate(
         if len(steppers) == 1 and per_row == 1
         else {
             "time_steps_taken": steps_taken,
-            **({"coarse_dt_s": long_dt} if long_dt > dt else {}),
+            **({"coarse_dt_s": long_dt} if has_long else {}),
             **({"impact_dt_s": impact_dt} if impact_dt < dt else {}),
             **({"ring_down_dt_s": dt / ring_substeps} if ring_substeps > 1 else {}),
         },

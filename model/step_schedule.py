@@ -23,7 +23,7 @@ from .timestep import coarse_time_step, contact_period_s, substeps
 
 LEAD_COARSE_STEPS = 2  # fine steps start this many long steps before the flat reaches the contact
 RING_CONTACT_PERIODS = 10  # ... and go on this many periods of the contact mode after it has passed
-MIN_STRIDE = 2  # a long step shorter than this many fine ones is not worth a second stepper
+MIN_STRIDE = 2  # a long step shorter than this many fine ones (substeps counted) is not worth a second stepper
 IMPACT_CONTACT_PERIODS = 1  # the impact's substeps last this many contact periods after the flat has passed
 
 
@@ -61,19 +61,20 @@ def fine_rows(flat_active: np.ndarray, lead_rows: int, ring_rows: int, start_row
     return fine
 
 
-def segments(fine: np.ndarray, stride: int) -> list[Segment]:
-    """The run's [start, stop) row spans and their stride: steps ending on a fine row are fine, the
-    rest long ones; a span of long steps that is not a whole number of them gives its remainder
-    to the fine steps after it."""
+def segments(fine: np.ndarray, stride: int, fine_substeps: int = 1) -> list[Segment]:
+    """The run's [start, stop) row spans, their stride and substeps: steps ending on a fine row are
+    fine (one row in `fine_substeps` steps), the rest long ones (`stride` rows in one step); a span of
+    long steps that is not a whole number of them gives its remainder to the fine steps after it."""
     n_steps = fine.shape[0] - 1
+    same = stride == 1 and fine_substeps == 1  # a long step is a fine one
     out: list[Segment] = []
     row = 0
     while row < n_steps:
-        if fine[row + 1] or stride == 1:
+        if fine[row + 1] or same:
             stop = row + 1
-            while stop < n_steps and (fine[stop + 1] or stride == 1):
+            while stop < n_steps and (fine[stop + 1] or same):
                 stop += 1
-            out.append(Segment(row, stop, 1))
+            out.append(Segment(row, stop, 1, fine_substeps))
         else:
             stop = row + 1
             while stop < n_steps and not fine[stop + 1]:
@@ -82,25 +83,25 @@ def segments(fine: np.ndarray, stride: int) -> list[Segment]:
             if long_stop > row:
                 out.append(Segment(row, long_stop, stride))
             if long_stop < stop:
-                out.append(Segment(long_stop, stop, 1))
+                out.append(Segment(long_stop, stop, 1, fine_substeps))
         row = stop
     merged: list[Segment] = []
     for seg in out:
-        if merged and merged[-1].stride == seg.stride:
-            merged[-1] = Segment(merged[-1].start, seg.stop, seg.stride)
+        if merged and (merged[-1].stride, merged[-1].substeps) == (seg.stride, seg.substeps):
+            merged[-1] = Segment(merged[-1].start, seg.stop, seg.stride, seg.substeps)
         else:
             merged.append(seg)
     return merged
 
 
 def with_substeps(plan: list[Segment], impact: np.ndarray, substeps: int, ring_substeps: int = 1) -> list[Segment]:
-    """The fine segments split where `impact` (one per row) holds a row a step ends on, those rows
-    taken in `substeps` Newmark steps each and the other fine rows in `ring_substeps`."""
+    """The fine segments (one row per step, `ring_substeps` steps per row) split where `impact` (one
+    per row) holds a row a step ends on, those rows taken in `substeps` Newmark steps each."""
     if substeps == ring_substeps or not impact.any():
-        return [seg if seg.stride != 1 else Segment(seg.start, seg.stop, 1, ring_substeps) for seg in plan]
+        return plan
     out: list[Segment] = []
     for seg in plan:
-        if seg.stride != 1:
+        if (seg.stride, seg.substeps) != (1, ring_substeps):
             out.append(seg)
             continue
         row = seg.start
@@ -128,11 +129,13 @@ def step_schedule(
     after = n_steps if math.isinf(impact_periods) else int(math.ceil(impact_periods * contact_period_s / dt_s))
     impact = fine_rows(flat_active, 0, after, 0)
     stride = int(math.floor(coarse_time_step(scenario) / refine / dt_s + 1e-9))
-    if not long_steps or stride < MIN_STRIDE or not flat_active.any() or scenario.hanging_sleepers:
-        return with_substeps([Segment(0, n_steps, 1)], impact, substeps, ring_substeps)
+    everywhere = [Segment(0, n_steps, 1, ring_substeps)]
+    if not long_steps or stride * ring_substeps < MIN_STRIDE or not flat_active.any() or scenario.hanging_sleepers:
+        return with_substeps(everywhere, impact, substeps, ring_substeps)
     lead = LEAD_COARSE_STEPS * stride
     ring = int(math.ceil(RING_CONTACT_PERIODS * contact_period_s / dt_s))
-    return with_substeps(segments(fine_rows(flat_active, lead, ring), stride), impact, substeps, ring_substeps)
+    plan = segments(fine_rows(flat_active, lead, ring), stride, ring_substeps)
+    return with_substeps(plan, impact, substeps, ring_substeps)
 
 
 class RunPlan(NamedTuple):
@@ -152,11 +155,14 @@ def run_plan(scenario: Scenario, dt_s: float, n_steps: int, automatic: bool = Tr
     `automatic` (`refine`: see simulate.integrate), else one step throughout."""
     if not automatic:
         return RunPlan([Segment(0, n_steps, 1)], 1, 1)
+    ring, impact = substeps(scenario, dt_s * refine)
+    stride = int(math.floor(coarse_time_step(scenario) / refine / dt_s + 1e-9))
+    if ring == impact and (not long_steps or stride * ring < MIN_STRIDE or scenario.hanging_sleepers):
+        return RunPlan([Segment(0, n_steps, 1, ring)], ring, impact)  # one step throughout: no windows to find
     run = scenario.run
     t = np.arange(n_steps + 1) * dt_s
     rolling = scenario.flat.rolling_for(run.model)
     flat_active = flat_drop_m(scenario.flat, scenario.vehicle.wheel_radius_m, run.speed_m_s, t, rolling) > 0
-    ring, impact = substeps(scenario, dt_s * refine)
     plan = step_schedule(scenario, dt_s, flat_active, contact_period_s(scenario), impact, ring,
                          long_steps=long_steps, refine=refine, impact_periods=impact_periods)  # fmt: skip
     return RunPlan(plan, ring, impact)

@@ -120,13 +120,14 @@ def test_cancel_stops_the_sweep_and_marks_its_chart_as_the_previous_settings(swe
 
 
 def test_speeds_whose_runs_are_estimated_too_long_are_left_out_and_named(sweep_of, monkeypatch):
-    """With a limit between the estimates of the slowest and the fastest speed (the explorer's largest
-    k on Hertz costs about 1.2 s at 5 km/h and 0.1 s at 40 km/h, below its limit)."""
+    """With a limit halfway between the estimates of the slowest and the fastest speed (the explorer's
+    largest k on Hertz: the slow speeds take the most steps)."""
     import vti.explorer.speed_sweep as explorer_sweep
 
-    limit_s = 0.5
-    monkeypatch.setattr(explorer_sweep, "MAX_POINT_SECONDS", limit_s)
     scenario = preset("converged", {"rail.n_harmonics": 400, "run.model": "hertz"})
+    estimates = [estimate_cost(speed_scenario(scenario, v)).seconds for v in SPEEDS]
+    limit_s = (max(estimates) + min(estimates)) / 2
+    monkeypatch.setattr(explorer_sweep, "MAX_POINT_SECONDS", limit_s)
     slow = [v for v in SPEEDS if estimate_cost(speed_scenario(scenario, v)).seconds > limit_s]
     assert slow and len(slow) < len(SPEEDS)
     runs, views = FakeRuns(), Views()

@@ -178,3 +178,22 @@ def test_the_text_and_the_explorer_summary_state_every_step_of_a_two_rate_run():
     assert f"| long step away from the flat [ms] | {summary['coarse_dt_s'] * 1e3:.4g} |" in table
     assert f"| step over the impacts [ms] | {summary['impact_dt_s'] * 1e3:.4g} |" in table
     assert f"| time steps taken | {summary['time_steps_taken']} |" in table
+
+
+@pytest.mark.parametrize("speed_kmh", [10.0, 36.0])
+def test_the_contact_mode_the_record_step_leaves_out_is_resolved_by_the_substeps(speed_kmh):
+    """Hertz on a smooth rail with a flat records at the flat's and the sleeper bay's step, longer than
+    the contact mode allows; the ring-down steps resolve it (24 per period), the impact steps more
+    finely, and away from the flat the run still takes long steps, also where the long step is the
+    record's own (at 10 km/h both are 2 ms)."""
+    from vti.model.timestep import STEPS_PER_CONTACT_PERIOD, contact_period_s
+
+    scenario = hertz_pass(**{"run.speed_kmh": speed_kmh})
+    result = simulate(scenario)
+    period = contact_period_s(scenario)
+    assert result.dt_s > 2 * period / STEPS_PER_CONTACT_PERIOD
+    assert result.info["ring_down_dt_s"] <= period / STEPS_PER_CONTACT_PERIOD
+    assert result.info["impact_dt_s"] < result.info["ring_down_dt_s"]
+    assert result.info["coarse_dt_s"] >= result.dt_s
+    everywhere_ring_down = result.steps * result.dt_s / result.info["ring_down_dt_s"]
+    assert result.info["time_steps_taken"] < everywhere_ring_down / 2

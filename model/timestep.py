@@ -81,13 +81,12 @@ def _limits(scenario: Scenario) -> dict[str, tuple[float, float]]:
 
 def _substeps_resolve_contact_mode(scenario: Scenario) -> bool:
     """Whether the record step may leave the contact mode to substeps: on a smooth rail only an impact
-    excites a stiff contact's mode (`_coarse_limits`), and with a flat on a rail fine enough for
-    substeps (`impact_substeps`) the impact and its ring-down take them."""
+    excites a stiff contact's mode (`_coarse_limits`), and with a flat the impact and its ring-down
+    take them (`substeps`)."""
     return (
         "contact mode period" not in _coarse_limits(scenario)
         and scenario.run.speed_m_s > 0
         and scenario.flat.depth_m > 0
-        and resolves_sleeper_spacing(scenario.rail, n_sleepers(scenario.rail, scenario.foundation))
     )
 
 
@@ -151,16 +150,17 @@ def impact_time_step(scenario: Scenario) -> float:
 
 
 def substeps(scenario: Scenario, dt_s: float) -> tuple[int, int]:
-    """(ring-down, impact) Newmark steps per record row of `dt_s`. Impact rows (a flat's passage and
-    what follows, step_schedule.py) take steps of `impact_time_step`; ring-down rows take
-    STEPS_PER_CONTACT_PERIOD per contact period where the record step leaves the contact mode to them.
-    (1, 1) where the rail is too coarse for the impact's accuracy to mean anything, as the paper's k = 10."""
-    if not resolves_sleeper_spacing(scenario.rail, n_sleepers(scenario.rail, scenario.foundation)):
-        return 1, 1
-    impact = max(1, math.ceil(dt_s / impact_time_step(scenario) - 1e-9))
+    """(ring-down, impact) Newmark steps per record row of `dt_s`. Ring-down rows take
+    STEPS_PER_CONTACT_PERIOD per contact period where the record step leaves the contact mode to
+    them; impact rows (a flat's passage and what follows, step_schedule.py) take steps of
+    `impact_time_step`, but only where the rail resolves the sleeper spacing: the paper's k = 10 is
+    not converged in k, and a finer step would not make it so."""
     ring = 1
     if _substeps_resolve_contact_mode(scenario):
         ring = max(1, math.ceil(dt_s * STEPS_PER_CONTACT_PERIOD / contact_period_s(scenario) - 1e-9))
+    if not resolves_sleeper_spacing(scenario.rail, n_sleepers(scenario.rail, scenario.foundation)):
+        return ring, ring
+    impact = max(1, math.ceil(dt_s / impact_time_step(scenario) - 1e-9))
     return ring, max(ring, impact)
 
 

@@ -195,7 +195,11 @@ class ExplorerApp:
         self._request_solve(initial)  # the default scenario; also warms up the numba kernels
 
     def _request_solve(self, values: ControlValues) -> None:
-        """Say at once what is being solved and mark the shown result stale until the new one arrives."""
+        """Say at once what is being solved and mark the shown result stale until the new one arrives.
+        The animation stops here, not when the solve starts: a browser that cannot keep up with the
+        frames (software rendering) works through those already sent for about half a second, and
+        the debounce gives it that time before the solve needs the cores."""
+        self.playback.hold(True)
         self.gui_state.content = solving_line(values)
         self.gui_stale.content = "*These charts show the previous result; the new one is being solved.*"
         self.sweep_panel.cancel()  # the sweep never competes with a solve
@@ -345,7 +349,9 @@ class ExplorerApp:
         self.gui_ground_text.content = text
 
     def _show_status(self, status: Status) -> None:
-        self.playback.hold(status.state == "computing")
+        # held from the change (`_request_solve`) until a result or an error: a superseded solve has a
+        # newer request behind it
+        self.playback.hold(status.state in ("computing", "superseded"))
         if status.state == "computing":
             self.gui_progress.visible = True
         elif status.state == "solved":

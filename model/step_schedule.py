@@ -21,10 +21,10 @@ from .parameters import Scenario
 from .step_kernels import from_predictors, to_predictors
 from .timestep import coarse_time_step, contact_period_s, substeps
 
-LEAD_COARSE_STEPS = 2  # fine steps start this many long steps before the flat reaches the contact
+LEAD_COARSE_STEPS = 1  # fine steps start this many long steps before the flat reaches the contact
 RING_CONTACT_PERIODS = 10  # ... and go on this many periods of the contact mode after it has passed
 MIN_STRIDE = 2  # a long step shorter than this many fine ones (substeps counted) is not worth a second stepper
-IMPACT_CONTACT_PERIODS = 1  # the impact's substeps last this many contact periods after the flat has passed
+IMPACT_CONTACT_PERIODS = 0.5  # the impact's substeps last this many contact periods after the flat has passed
 
 
 class Segment(NamedTuple):

@@ -210,11 +210,13 @@ def integrate(
     automatic = (dt_s is None or not long_steps) and run.dt_s is None
     planned = run_plan(scenario, dt, n_steps, automatic, refine, long_steps, impact_periods)
     plan, ring_substeps, impact_substeps = planned
-    # the excitation on a grid every substep lies on, per_row points per record row (the rows' own among them)
-    per_row = math.lcm(*{seg.substeps for seg in plan})
-    t_e = np.arange(n_steps * per_row + 1) * (dt / per_row) if per_row > 1 else t
+    # the excitation on a grid every substep lies on, per_row points per record row (the rows' own among
+    # them), evaluated where a step lands (step_schedule.RunPlan.landings); NaN elsewhere, never read
+    per_row = planned.per_row
+    landings = planned.landings(n_steps)
+    t_e = landings * (dt / per_row)
     x_e = wheel_positions(scenario.vehicle, run.start_position_m + run.speed_m_s * t_e) if per_row > 1 else x_w
-    r_e, rd_e, rdd_e = wheel_irregularities(
+    at_landings = wheel_irregularities(
         scenario.flat,
         profile,
         scenario.vehicle.wheel_radius_m,
@@ -223,6 +225,12 @@ def integrate(
         x_e,
         scenario.flat.rolling_for(model),
     )
+    if per_row > 1:
+        r_e, rd_e, rdd_e = (np.full((n_steps * per_row + 1, x_w.shape[1]), np.nan) for _ in range(3))
+        for full, values in zip((r_e, rd_e, rdd_e), at_landings):
+            full[landings] = values
+    else:
+        r_e, rd_e, rdd_e = at_landings
     r, rd, rdd = (np.ascontiguousarray(x[::per_row]) for x in (r_e, rd_e, rdd_e))
     n_w = x_w.shape[1]
     if state0 is None:

@@ -148,6 +148,23 @@ class RunPlan(NamedTuple):
         """Newmark steps the run takes."""
         return sum(seg.steps for seg in self.segments)
 
+    @property
+    def per_row(self) -> int:
+        """Points per record row of the excitation's grid: one that every substep lands on."""
+        return math.lcm(*{seg.substeps for seg in self.segments})
+
+    def landings(self, n_steps: int) -> np.ndarray:
+        """Indices on that grid (row r at r · per_row) where a step ends, every row's among them: where
+        the loop reads the excitation."""
+        per_row = self.per_row
+        if per_row == 1:
+            return np.arange(n_steps + 1)
+        parts = [np.arange(0, n_steps * per_row + 1, per_row)]
+        for seg in self.segments:
+            step = seg.stride * per_row // seg.substeps
+            parts.append(np.arange(seg.start * per_row + step, seg.stop * per_row + 1, step))
+        return np.unique(np.concatenate(parts))
+
 
 def run_plan(scenario: Scenario, dt_s: float, n_steps: int, automatic: bool = True, refine: int = 1,
              long_steps: bool = True, impact_periods: float = IMPACT_CONTACT_PERIODS) -> RunPlan:  # fmt: skip

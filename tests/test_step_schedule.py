@@ -197,3 +197,20 @@ def test_the_contact_mode_the_record_step_leaves_out_is_resolved_by_the_substeps
     assert result.info["coarse_dt_s"] >= result.dt_s
     everywhere_ring_down = result.steps * result.dt_s / result.info["ring_down_dt_s"]
     assert result.info["time_steps_taken"] < everywhere_ring_down / 2
+
+
+def test_the_excitation_is_evaluated_wherever_the_loop_reads_it():
+    """RunPlan.landings holds every grid index the loop reads (step_loop.advance_steps: for each step
+    of `stride` rows in `substeps` substeps, e = (step − stride)·per_row + sub·stride·per_row/substeps)
+    and every record row; the rest of the grid is NaN and must never be read."""
+    plan = ss.RunPlan([ss.Segment(0, 4, 1, 6), ss.Segment(4, 10, 2, 1), ss.Segment(10, 13, 1, 21),
+                       ss.Segment(13, 16, 1, 6)], 6, 21)  # fmt: skip
+    per_row = plan.per_row
+    assert per_row == 42
+    read = {0}
+    for seg in plan.segments:
+        e_step = seg.stride * per_row // seg.substeps
+        for step in range(seg.start + seg.stride, seg.stop + 1, seg.stride):
+            read.update((step - seg.stride) * per_row + sub * e_step for sub in range(1, seg.substeps + 1))
+    rows = set(range(0, 16 * per_row + 1, per_row))
+    assert set(plan.landings(16).tolist()) == read | rows

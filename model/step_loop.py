@@ -273,7 +273,10 @@ def _sleeper_space_products(rail, sup, pad_load, ah_z, prb, n_w, n_probes, work,
     for c in range(n_probes):
         PY[c, 0] = _dot(prb[c], Dq) + _dot(G[1 + c], s0)
         for j in range(n_w):
-            PY[c, 1 + j] = _dot(prb[c], DP[j]) - _dot(G[1 + c], QY[1 + j])
+            if j < c < n_w:  # ψ_cᵀHψ_j = ψ_jᵀHψ_c: H (and so D⁻¹ and Q) is symmetric
+                PY[c, 1 + j] = PY[j, 1 + c]
+            else:
+                PY[c, 1 + j] = _dot(prb[c], DP[j]) - _dot(G[1 + c], QY[1 + j])
         for s_ in range(n_h):
             PY[c, 1 + n_w + s_] = _dot(prb[c], sup.columns[s_])
     for s_ in range(n_h):

@@ -106,7 +106,7 @@ def uniform_time_step(scenario: Scenario) -> float:
 
 def automatic_time_step(scenario: Scenario) -> float:
     """The record step of an automatic run: `uniform_time_step`, or longer where the impact's and the
-    ring-down's substeps resolve the contact mode (`ring_down_substeps`)."""
+    ring-down's substeps resolve the contact mode (`substeps`)."""
     return min([MAX_DT_S] + [duration / n for duration, n in _record_limits(scenario).values()])
 
 
@@ -162,11 +162,6 @@ def substeps(scenario: Scenario, dt_s: float) -> tuple[int, int]:
         return ring, ring
     impact = max(1, math.ceil(dt_s / impact_time_step(scenario) - 1e-9))
     return ring, max(ring, impact)
-
-
-def impact_substeps(scenario: Scenario, dt_s: float) -> int:
-    """Newmark steps per record row of `dt_s` over a flat's impact (`substeps`)."""
-    return substeps(scenario, dt_s)[1]
 
 
 def checked_time_step(scenario: Scenario) -> float:

@@ -20,7 +20,7 @@ RNG = np.random.default_rng(11)
 
 def hertz_pass(**overrides):
     """Hertz over 8 m with a 1 mm flat on a rail that resolves the sleeper spacing (k = N = 150), as the
-    impact's substeps ask (timestep.impact_substeps)."""
+    impact's substeps ask (timestep.substeps)."""
     base = {"flat.depth_mm": 1.0, "run.model": "hertz", "run.speed_kmh": 36.0, "run.travel_m": 8.0}
     return preset("paper", {**base, "rail.n_harmonics": 150, **overrides})
 

@@ -37,6 +37,7 @@ IMPACT_STEPS_PER_CONTACT_PERIOD_RIGID = 192
 # compression (deep and sharp flats at speed: their landing peaks moved by ±1.4 % of the static load
 # with the step's phase at the rules above alone, benchmarks/README.md).
 IMPACT_KINK_COMPRESSION_FRACTION = 0.5
+RECORD_ROUNDING_LOSS = 0.1  # automatic_time_step
 
 
 def static_wheel_load_N(scenario: Scenario) -> float:
@@ -106,8 +107,16 @@ def uniform_time_step(scenario: Scenario) -> float:
 
 def automatic_time_step(scenario: Scenario) -> float:
     """The record step of an automatic run: `uniform_time_step`, or longer where the impact's and the
-    ring-down's substeps resolve the contact mode (`substeps`)."""
-    return min([MAX_DT_S] + [duration / n for duration, n in _record_limits(scenario).values()])
+    ring-down's substeps resolve the contact mode (`substeps`). There it is shortened to a whole number
+    of ring-down steps (exactly STEPS_PER_CONTACT_PERIOD per period, not up to one more per row) when
+    that costs less than RECORD_ROUNDING_LOSS of it and a long step still spans two rows."""
+    dt = min([MAX_DT_S] + [duration / n for duration, n in _record_limits(scenario).values()])
+    if _substeps_resolve_contact_mode(scenario):
+        ring_down = contact_period_s(scenario) / STEPS_PER_CONTACT_PERIOD
+        rounded = math.floor(dt / ring_down + 1e-9) * ring_down
+        if rounded >= (1 - RECORD_ROUNDING_LOSS) * dt and coarse_time_step(scenario) >= 2 * rounded:
+            dt = rounded
+    return dt
 
 
 def _coarse_limits(scenario: Scenario) -> dict[str, tuple[float, float]]:

@@ -115,6 +115,17 @@ def with_substeps(plan: list[Segment], impact: np.ndarray, substeps: int, ring_s
     return out
 
 
+def _long_stride(scenario: Scenario, dt_s: float, refine: int) -> int:
+    """Record rows per long step (the coarse rule's step, divided as the caller divided `dt_s`)."""
+    return int(math.floor(coarse_time_step(scenario) / refine / dt_s + 1e-9))
+
+
+def _takes_long_steps(scenario: Scenario, stride: int, ring_substeps: int, long_steps: bool) -> bool:
+    """Whether long steps of `stride` rows are worth a stepper against fine ones of 1/`ring_substeps`
+    row (MIN_STRIDE); never with a hanging sleeper, whose support closes under every passing wheel."""
+    return long_steps and stride * ring_substeps >= MIN_STRIDE and not scenario.hanging_sleepers
+
+
 def step_schedule(
     scenario: Scenario, dt_s: float, flat_active: np.ndarray, contact_period_s: float, substeps: int = 1,
     ring_substeps: int = 1, long_steps: bool = True, refine: int = 1, impact_periods: float = IMPACT_CONTACT_PERIODS,
@@ -128,10 +139,9 @@ def step_schedule(
     n_steps = flat_active.shape[0] - 1
     after = n_steps if math.isinf(impact_periods) else int(math.ceil(impact_periods * contact_period_s / dt_s))
     impact = fine_rows(flat_active, 0, after, 0)
-    stride = int(math.floor(coarse_time_step(scenario) / refine / dt_s + 1e-9))
-    everywhere = [Segment(0, n_steps, 1, ring_substeps)]
-    if not long_steps or stride * ring_substeps < MIN_STRIDE or not flat_active.any() or scenario.hanging_sleepers:
-        return with_substeps(everywhere, impact, substeps, ring_substeps)
+    stride = _long_stride(scenario, dt_s, refine)
+    if not _takes_long_steps(scenario, stride, ring_substeps, long_steps) or not flat_active.any():
+        return with_substeps([Segment(0, n_steps, 1, ring_substeps)], impact, substeps, ring_substeps)
     lead = LEAD_COARSE_STEPS * stride
     ring = int(math.ceil(RING_CONTACT_PERIODS * contact_period_s / dt_s))
     plan = segments(fine_rows(flat_active, lead, ring), stride, ring_substeps)
@@ -173,8 +183,7 @@ def run_plan(scenario: Scenario, dt_s: float, n_steps: int, automatic: bool = Tr
     if not automatic:
         return RunPlan([Segment(0, n_steps, 1)], 1, 1)
     ring, impact = substeps(scenario, dt_s * refine)
-    stride = int(math.floor(coarse_time_step(scenario) / refine / dt_s + 1e-9))
-    if ring == impact and (not long_steps or stride * ring < MIN_STRIDE or scenario.hanging_sleepers):
+    if ring == impact and not _takes_long_steps(scenario, _long_stride(scenario, dt_s, refine), ring, long_steps):
         return RunPlan([Segment(0, n_steps, 1, ring)], ring, impact)  # one step throughout: no windows to find
     run = scenario.run
     t = np.arange(n_steps + 1) * dt_s

@@ -174,6 +174,9 @@ def test_the_text_and_the_explorer_summary_state_every_step_of_a_two_rate_run():
         summary, result.scenario
     )
     assert f"{summary['impact_dt_s'] * 1e3:.4g} ms over the impacts" in run_text(summary, result.scenario)
+    ring_ms = f"{summary['ring_down_dt_s'] * 1e3:.4g}"  # Hertz: the contact mode left to these steps
+    assert f"the record's rows; {ring_ms} ms around the flat's passages" in run_text(summary, result.scenario)
+    assert f"| step around the flat's passages [ms] | {ring_ms} |" in charts.summary_markdown({"Hertz": result})
     table = charts.summary_markdown({"Hertz": result})
     assert f"| long step away from the flat [ms] | {summary['coarse_dt_s'] * 1e3:.4g} |" in table
     assert f"| step over the impacts [ms] | {summary['impact_dt_s'] * 1e3:.4g} |" in table

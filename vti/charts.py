@@ -451,6 +451,10 @@ def summary_rows(results: dict) -> tuple[list[str], list[list[str]]]:
             lambda s: f"{s['coarse_dt_s'] * 1e3:.4g}" if s.get("coarse_dt_s") else "—",
         ),
         row(
+            "step around the flat's passages [ms]",
+            lambda s: f"{s['ring_down_dt_s'] * 1e3:.4g}" if s.get("ring_down_dt_s") else "—",
+        ),
+        row(
             "step over the impacts [ms]",
             lambda s: f"{s['impact_dt_s'] * 1e3:.4g}" if s.get("impact_dt_s") else "—",
         ),

@@ -110,10 +110,16 @@ def run_text(summary: dict, scenario: Scenario) -> str:
             f"\n\nestimated error (a priori, {error['time_scale']}): {100 * error['relative']:.2g} % of its period;"
             " --check-convergence measures it"
         )
-    coarse, impact = summary.get("coarse_dt_s"), summary.get("impact_dt_s")
-    notes = ([f"automatic, around the flat's passages; {coarse * 1e3:.4g} ms elsewhere"] if coarse else []) + (
-        [f"{impact * 1e3:.4g} ms over the impacts"] if impact else []
-    )
+    coarse, impact, ring = (summary.get(key) for key in ("coarse_dt_s", "impact_dt_s", "ring_down_dt_s"))
+    notes = []
+    if ring:  # the record's rows leave the contact mode to finer steps around the flat
+        notes.append(f"the record's rows; {ring * 1e3:.4g} ms around the flat's passages")
+    elif coarse:
+        notes.append("automatic, around the flat's passages")
+    if coarse:
+        notes.append(f"{coarse * 1e3:.4g} ms elsewhere")
+    if impact:
+        notes.append(f"{impact * 1e3:.4g} ms over the impacts")
     note = "; ".join(notes) or None
     steps = (
         summary["steps"]

@@ -14,8 +14,14 @@ import math
 
 import numpy as np
 
+from .contact_laws import contact_law
 from .parameters import Scenario
-from .timestep import coarse_time_scales, contact_period_s, resolved_time_scales
+from .timestep import coarse_time_scales, contact_period_s, resolved_time_scales, rigid_jump_ratio
+
+# Model 2's force at the flat's edges against the rail's resolution: the minimum's distance from
+# k → ∞ per unit of the jump ratio J (timestep.rigid_jump_ratio) at the converged k = 2l/l_s,
+# falling as 1/k² (fitted to k = 300, 600 and 1200 at 36–200 km/h, benchmarks/README.md)
+RIGID_EDGE_ERROR_PER_JUMP = 8e-4
 
 
 def _worst_period_error(scales: dict, dt_s: float) -> tuple[float, str | None]:
@@ -30,7 +36,8 @@ def _worst_period_error(scales: dict, dt_s: float) -> tuple[float, str | None]:
 def a_priori_error(result) -> dict:
     """{method, relative, time_scale}: the largest period error of the resolved time scales at dt; a
     two-rate run (step_schedule.py) adds the same for its long step and the scales it resolves, and
-    for the ring-down's substeps and the contact mode where they resolve it."""
+    for the ring-down's substeps and the contact mode where they resolve it; a rigid contact on a flat
+    wheel adds `rigid_edges`, its extremes' distance from k → ∞ relative to the static wheel load."""
     worst, what = _worst_period_error(resolved_time_scales(result.scenario), result.dt_s)
     out = {"method": "a priori: period error (ω·dt)²/12 of the fastest resolved time scale",
            "relative": worst, "time_scale": what}  # fmt: skip
@@ -44,7 +51,18 @@ def a_priori_error(result) -> dict:
         worst, what = _worst_period_error({"contact mode period": contact_period_s(result.scenario)}, ring_dt)
         out["ring_down"] = {"dt_s": ring_dt, "relative": worst, "time_scale": what}
         out["relative"] = max(out["relative"], worst)
+    edges = _rigid_edge_error(result.scenario)
+    if edges is not None:
+        out["rigid_edges"] = {"relative": edges, "what": "Model 2's force at the flat's edges against the rail's k"}
     return out
+
+
+def _rigid_edge_error(scenario: Scenario) -> float | None:
+    """The estimate of RIGID_EDGE_ERROR_PER_JUMP for a rigid contact on a flat wheel (None otherwise)."""
+    if not contact_law(scenario.run.model).rigid or scenario.flat.depth_m == 0 or scenario.run.speed_m_s == 0:
+        return None
+    k, converged_k = scenario.rail.n_harmonics, 2 * scenario.rail.length_m / scenario.foundation.sleeper_spacing_m
+    return RIGID_EDGE_ERROR_PER_JUMP * rigid_jump_ratio(scenario) * (converged_k / k) ** 2
 
 
 def _extremes(result) -> tuple[float, float, float]:

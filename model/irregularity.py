@@ -67,6 +67,27 @@ def flat_radial_loss(s_m, flat: WheelFlat, radius_m: float) -> tuple[np.ndarray,
     return tuple(np.where(on_flat, v, 0.0) for v in values)
 
 
+def flat_curvature_jump_1_m(flat: WheelFlat, radius_m: float) -> float:
+    """|Δd″| at the radial flat's edges [1/m] (the haversine's (D/2)(2π/L_f)²; 0 without a flat)."""
+    if flat.depth_m == 0:
+        return 0.0
+    return abs(float(flat_radial_loss(np.array([flat.first_impact_m]), flat, radius_m)[2][0]))
+
+
+def flat_curvature_jumps_s(flat: WheelFlat, radius_m: float, speed_m_s: float, duration_s: float) -> np.ndarray:
+    """Times in (0, duration_s] where the radial flat's d″ jumps: its two edges at every passage (the
+    haversine's curvature is (D/2)(2π/L_f)² there, 0 off the flat). Sorted; empty without a flat."""
+    if flat.depth_m == 0 or speed_m_s <= 0:
+        return np.zeros(0)
+    chord_m = flat_chord_length_m(flat.depth_m, radius_m)
+    circumference = 2 * math.pi * radius_m
+    n = int(math.floor((speed_m_s * duration_s - flat.first_impact_m) / circumference)) + 1
+    starts = flat.first_impact_m + circumference * np.arange(max(n, 0))
+    s = np.sort(np.concatenate([starts, starts + chord_m]))
+    t = s / speed_m_s
+    return t[(t > 0) & (t <= duration_s)]
+
+
 # ---- Rail profile ----------------------------------------------------------------------------
 
 

@@ -13,14 +13,15 @@ import numpy as np
 from . import contact
 from . import foundation as fnd
 from .contact_laws import HERTZ, contact_law
+from .curvature_jumps import jumps_within_steps
 from .errors import DivergenceError, ParameterError
-from .irregularity import rail_profile, wheel_irregularities
+from .irregularity import flat_curvature_jumps_s, rail_profile, wheel_irregularities
 from .parameters import Scenario
 from .result import Result
 from .static import static_solution
 from .step_kernels import to_predictors
 from .step_loop import DIVERGED, NO_CONTACT_CONVERGENCE, OK, Excitation, LoopState, Record, advance_steps
-from .step_schedule import IMPACT_CONTACT_PERIODS, RING_CONTACT_PERIODS, convert_predictors, run_plan
+from .step_schedule import RING_CONTACT_PERIODS, convert_predictors, impact_contact_periods, run_plan
 from .stepping import Stepper, build_stepper
 from .system import System, build_system, check_fits_in_memory
 from .timestep import checked_time_step
@@ -182,7 +183,7 @@ def integrate(
     rail_route: int | None = None,
     refine: int = 1,
     long_steps: bool = True,
-    impact_periods: float = IMPACT_CONTACT_PERIODS,
+    impact_periods: float | None = None,
 ) -> Result:
     """March the scenario from its static start (or from `state0` = (u, v, a), full coordinates).
 
@@ -192,9 +193,11 @@ def integrate(
     every automatic step, fine, long and impact, by that factor (convergence.check_convergence);
     `long_steps=False` keeps the automatic fine and impact steps but takes no long ones (with `dt_s`
     given: that record step); `impact_periods` is how long the impact's substeps go on after each
-    passage of the flat, in contact periods (inf: to the end of the run).
+    passage of the flat, in contact periods (inf: to the end of the run; None: the law's,
+    step_schedule.impact_contact_periods).
     """
     wall0 = time.perf_counter()
+    impact_periods = impact_contact_periods(scenario) if impact_periods is None else impact_periods
     system = system or build_system(scenario)
     run, model = scenario.run, scenario.run.model
     law = contact_law(model)
@@ -232,6 +235,13 @@ def integrate(
     else:
         r_e, rd_e, rdd_e = at_landings
     r, rd, rdd = (np.ascontiguousarray(x[::per_row]) for x in (r_e, rd_e, rdd_e))
+    restart_e = np.zeros((0, x_w.shape[1]))
+    if law.rigid and not scenario.flat.rolling_for(model):
+        # the flat's curvature jumps taken exactly within their steps (curvature_jumps.py)
+        jumps = flat_curvature_jumps_s(scenario.flat, scenario.vehicle.wheel_radius_m, run.speed_m_s, run.duration_s)
+        if jumps.size:
+            spans = planned.step_spans(n_steps)
+            rdd_e, restart_e = jumps_within_steps(spans, dt / per_row, jumps, scenario.flat.wheel - 1, rd_e, rdd_e)
     n_w = x_w.shape[1]
     if state0 is None:
         report(0, n_steps)
@@ -278,6 +288,7 @@ def integrate(
     excitation = Excitation(
         x_wheels0=x_w[0].copy(), speed=float(run.speed_m_s), dt=float(dt), per_row=int(per_row),
         r=np.ascontiguousarray(r_e), rd=np.ascontiguousarray(rd_e), rdd=np.ascontiguousarray(rdd_e),
+        restart=np.ascontiguousarray(restart_e),
     )  # fmt: skip
     last, status = _march(steppers, plan, system, excitation, state, record, n_steps, progress, progress_reports)
     steps_taken = planned.steps

@@ -143,7 +143,8 @@ class Excitation(NamedTuple):
     per_row: int  # the excitation's rows per record row (a finer grid for substeps)
     r: np.ndarray  # ((n_t − 1)·per_row + 1, n_w) irregularity at each wheel, and its time derivatives
     rd: np.ndarray
-    rdd: np.ndarray
+    rdd: np.ndarray  # for the rigid contact, on a step that holds a curvature jump: the r̈ it ends on
+    restart: np.ndarray  # (that grid or 0 rows, n_w): the true r̈ minus that r̈ (curvature_jumps.py)
 
 
 class LoopState(NamedTuple):
@@ -217,6 +218,38 @@ def _dot(a, b):
     for i in range(a.shape[0]):
         acc += a[i] * b[i]
     return acc
+
+
+@kernel(inline="always")
+def restart_at_jump(jump, prb, rail_mass, wheel_mass, ah_z, mu, shift, A, b, x):
+    """Restart the accelerations where a step ended on a curvature jump (curvature_jumps.py): the
+    wheels' r̈ moves by `jump`, the contact forces by δμ = (diag(1/M_w) + Φᵀ M_r⁻¹ Φ)⁻¹ jump (kept in
+    `shift`) and the rail's accelerations, in â_z, by −M_r⁻¹ Φ δμ. Returns whether it did."""
+    n_w, nz = jump.shape[0], ah_z.shape[0]
+    any_jump = False
+    for w in range(n_w):
+        shift[w] = 0.0
+        any_jump = any_jump or jump[w] != 0.0
+    if not any_jump:
+        return False
+    for i in range(n_w):
+        b[i] = jump[i]
+        for j in range(i, n_w):
+            acc = 0.0
+            for k in range(nz):
+                acc += prb[i, k] * prb[j, k] / rail_mass[k]
+            A[i, j] = A[j, i] = acc
+        A[i, i] += 1.0 / wheel_mass[i]
+    solve_small(A, b, x)
+    for w in range(n_w):
+        mu[w] += x[w]
+        shift[w] = x[w]
+    for k in range(nz):
+        acc = 0.0
+        for w in range(n_w):
+            acc += prb[w, k] * x[w]
+        ah_z[k] -= acc / rail_mass[k]
+    return True
 
 
 @kernel(inline="always")
@@ -395,6 +428,8 @@ def advance_steps(start, stop, stride, substeps, rail, fnd, veh, contact, sup, e
     )  # fmt: skip
     work, jac, delta = np.zeros(n_mu), np.zeros((n_mu, n_mu)), np.zeros(n_mu)
     mu_hi, mu_lo = np.empty(n_w), np.empty(n_w)
+    jumps = excitation.restart.shape[0] > 0
+    shift, jump_A, jump_b, jump_x = np.zeros(n_w), np.zeros((n_w, n_w)), np.zeros(n_w), np.zeros(n_w)
     for step in range(start + stride, stop + 1, stride):
         for w in range(n_w):
             mu_hi[w], mu_lo[w] = -np.inf, np.inf
@@ -521,8 +556,6 @@ def advance_steps(start, stop, stride, substeps, rail, fnd, veh, contact, sup, e
             if _solve_contacts(contact, n_w, small, rhs, state.mu, work, jac, delta) < 0:
                 return step - stride, NO_CONTACT_CONVERGENCE
             mu = state.mu
-            for w in range(n_w):
-                mu_hi[w], mu_lo[w] = max(mu_hi[w], mu[w]), min(mu_lo[w], mu[w])
             for a_ in range(ns):
                 acc = q_s[a_]
                 for p in range(n_E):
@@ -559,6 +592,10 @@ def advance_steps(start, stop, stride, substeps, rail, fnd, veh, contact, sup, e
                 advance_layers(fnd.layers, r_p, fu_s, fu_b, state.u_p, state.vh_p, state.ah_p, c4)
             advance(new_z, u_z, vh_z, ah_z, c4)
             advance(new_s, u_s, vh_s, ah_s, c4)
+            if jumps:
+                restart_at_jump(excitation.restart[e], prb, rail.mass, m_w, ah_z, mu, shift, jump_A, jump_b, jump_x)
+            for w in range(n_w):
+                mu_hi[w], mu_lo[w] = max(mu_hi[w], mu[w]), min(mu_lo[w], mu[w])
         record_foundation(
             fu_s, fu_b, u_top, vh_top, ac, fnd.coef, fnd.kind, fnd.scale, fnd.index, force, record.f[step]
         )
@@ -573,7 +610,7 @@ def advance_steps(start, stop, stride, substeps, rail, fnd, veh, contact, sup, e
             record.mu_max[step, w], record.mu_min[step, w] = mu_hi[w], mu_lo[w]
             under = PY[w, 0] - contact.residual_m_N * mu[w]
             for j in range(n_mu):
-                under -= PY[w, 1 + j] * mu[j]
+                under -= PY[w, 1 + j] * (mu[j] - shift[j] if j < n_w else mu[j])  # μ as the rail was solved with
             record.under[step, w] = under
             ok = ok and abs(under) < blowup_m and abs(mu[w]) < 1e300
         for s_ in range(n_h):

@@ -16,6 +16,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .contact_laws import contact_law
 from .irregularity import flat_drop_m
 from .parameters import Scenario
 from .step_kernels import from_predictors, to_predictors
@@ -25,6 +26,10 @@ LEAD_COARSE_STEPS = 1  # fine steps start this many long steps before the flat r
 RING_CONTACT_PERIODS = 10  # ... and go on this many periods of the contact mode after it has passed
 MIN_STRIDE = 2  # a long step shorter than this many fine ones (substeps counted) is not worth a second stepper
 IMPACT_CONTACT_PERIODS = 0.5  # the impact's substeps last this many contact periods after the flat has passed
+# ... for the rigid contact, whose impact steps resolve the rail's fastest mode at the flat's curvature
+# jumps (timestep.impact_time_step), not its slow wheel-on-pad mode: the extremes move by less than
+# 0.3 % of the static load between windows of 0.02 and 0.5 of that mode's period
+IMPACT_CONTACT_PERIODS_RIGID = 0.1
 
 
 class Segment(NamedTuple):
@@ -115,6 +120,11 @@ def with_substeps(plan: list[Segment], impact: np.ndarray, substeps: int, ring_s
     return out
 
 
+def impact_contact_periods(scenario: Scenario) -> float:
+    """How many contact periods the impact's substeps go on after each passage, by law."""
+    return IMPACT_CONTACT_PERIODS_RIGID if contact_law(scenario.run.model).rigid else IMPACT_CONTACT_PERIODS
+
+
 def _long_stride(scenario: Scenario, dt_s: float, refine: int) -> int:
     """Record rows per long step (the coarse rule's step, divided as the caller divided `dt_s`)."""
     return int(math.floor(coarse_time_step(scenario) / refine / dt_s + 1e-9))
@@ -163,23 +173,29 @@ class RunPlan(NamedTuple):
         """Points per record row of the excitation's grid: one that every substep lands on."""
         return math.lcm(*{seg.substeps for seg in self.segments})
 
+    def step_spans(self, n_steps: int) -> tuple[np.ndarray, np.ndarray]:
+        """(start, end) of every Newmark step on that grid (row r at r · per_row), in order."""
+        per_row, ends = self.per_row, []
+        for seg in self.segments:
+            step = seg.stride * per_row // seg.substeps
+            ends.append(np.arange(seg.start * per_row + step, seg.stop * per_row + 1, step))
+        end = np.concatenate(ends) if ends else np.zeros(0, dtype=int)
+        return np.concatenate([[0], end[:-1]]), end
+
     def landings(self, n_steps: int) -> np.ndarray:
-        """Indices on that grid (row r at r · per_row) where a step ends, every row's among them: where
-        the loop reads the excitation."""
+        """Indices on that grid where a step ends, every row's among them: where the loop reads the
+        excitation."""
         per_row = self.per_row
         if per_row == 1:
             return np.arange(n_steps + 1)
-        parts = [np.arange(0, n_steps * per_row + 1, per_row)]
-        for seg in self.segments:
-            step = seg.stride * per_row // seg.substeps
-            parts.append(np.arange(seg.start * per_row + step, seg.stop * per_row + 1, step))
-        return np.unique(np.concatenate(parts))
+        rows = np.arange(0, n_steps * per_row + 1, per_row)
+        return np.unique(np.concatenate([rows, self.step_spans(n_steps)[1]]))
 
 
 def run_plan(scenario: Scenario, dt_s: float, n_steps: int, automatic: bool = True, refine: int = 1,
-             long_steps: bool = True, impact_periods: float = IMPACT_CONTACT_PERIODS) -> RunPlan:  # fmt: skip
+             long_steps: bool = True, impact_periods: float | None = None) -> RunPlan:  # fmt: skip
     """The steps of a run of `n_steps` record rows of `dt_s`: `step_schedule` if the step is
-    `automatic` (`refine`: see simulate.integrate), else one step throughout."""
+    `automatic` (`refine`, `impact_periods`: see simulate.integrate), else one step throughout."""
     if not automatic:
         return RunPlan([Segment(0, n_steps, 1)], 1, 1)
     ring, impact = substeps(scenario, dt_s * refine)
@@ -189,8 +205,9 @@ def run_plan(scenario: Scenario, dt_s: float, n_steps: int, automatic: bool = Tr
     t = np.arange(n_steps + 1) * dt_s
     rolling = scenario.flat.rolling_for(run.model)
     flat_active = flat_drop_m(scenario.flat, scenario.vehicle.wheel_radius_m, run.speed_m_s, t, rolling) > 0
+    periods = impact_contact_periods(scenario) if impact_periods is None else impact_periods
     plan = step_schedule(scenario, dt_s, flat_active, contact_period_s(scenario), impact, ring,
-                         long_steps=long_steps, refine=refine, impact_periods=impact_periods)  # fmt: skip
+                         long_steps=long_steps, refine=refine, impact_periods=periods)  # fmt: skip
     return RunPlan(plan, ring, impact)
 
 

@@ -13,6 +13,7 @@ import math
 from .contact_laws import HERTZ, contact_law
 from .errors import ParameterError
 from .foundation import n_sleepers
+from .irregularity import flat_curvature_jump_1_m
 from .parameters import Scenario, flat_chord_length_m
 from .rail_matrices import resolves_sleeper_spacing
 
@@ -37,6 +38,12 @@ IMPACT_STEPS_PER_CONTACT_PERIOD_RIGID = 192
 # compression (deep and sharp flats at speed: their landing peaks moved by ±1.4 % of the static load
 # with the step's phase at the rules above alone, benchmarks/README.md).
 IMPACT_KINK_COMPRESSION_FRACTION = 0.5
+# The rigid contact meets each jump of the flat's curvature with a jump of its force, which the rail's
+# highest retained bending mode (period T_k) carries away; taken exactly within its step
+# (curvature_jumps.py), the extremes still move with how finely the steps resolve that mode, in
+# proportion to the jump of the wheel's inertia force M_w·V²·Δd″ against the static load (J, 21 for a
+# 1 mm flat at 100 km/h). The step is RIGID_JUMP_RAIL_PERIODS · T_k / J.
+RIGID_JUMP_RAIL_PERIODS = 2.0
 RECORD_ROUNDING_LOSS = 0.1  # automatic_time_step
 
 
@@ -155,7 +162,23 @@ def impact_time_step(scenario: Scenario) -> float:
             compression = law.flexibility(v) * static_wheel_load_N(scenario) ** (2 / 3)
             swing = speed * chord / v.wheel_radius_m
             steps.append(IMPACT_KINK_COMPRESSION_FRACTION * compression / swing)
+        if law.rigid:
+            steps.append(RIGID_JUMP_RAIL_PERIODS * top_rail_mode_period_s(scenario.rail) / rigid_jump_ratio(scenario))
     return min(steps)
+
+
+def rigid_jump_ratio(scenario: Scenario) -> float:
+    """J = M_w V² Δd″ / P_0: the jump of the wheel's inertia force at the radial flat's edges against the
+    static wheel load, which a rigid contact meets with a jump of its force."""
+    v = scenario.vehicle
+    jump_N = v.wheel_mass_kg * scenario.run.speed_m_s**2 * flat_curvature_jump_1_m(scenario.flat, v.wheel_radius_m)
+    return jump_N / static_wheel_load_N(scenario)
+
+
+def top_rail_mode_period_s(rail) -> float:
+    """The period of the rail's highest retained bending mode, EI κ_k⁴ against its mass (κ_k = 2πk/l)."""
+    kappa = 2 * math.pi * rail.n_harmonics / rail.length_m
+    return 2 * math.pi / (kappa**2 * math.sqrt(rail.bending_stiffness_N_m2 / rail.mass_per_length_kg_m))
 
 
 def substeps(scenario: Scenario, dt_s: float) -> tuple[int, int]:

@@ -8,7 +8,8 @@ import numpy as np
 
 from vti.model import contact
 from vti.model.contact_laws import HERTZ, contact_law, hertz_in_series
-from vti.model.irregularity import rail_profile, wheel_irregularities
+from vti.model.curvature_jumps import jumps_within_steps
+from vti.model.irregularity import flat_curvature_jumps_s, rail_profile, wheel_irregularities
 from vti.model.simulate import initial_state
 from vti.model.system import build_system
 from vti.model.vehicle import WHEELS, wheel_positions
@@ -26,6 +27,11 @@ def dense_newmark(scenario, dt_s: float, n_steps: int, with_supports: bool = Fal
         scenario.flat, profile, scenario.vehicle.wheel_radius_m, run.speed_m_s, t, x_w, scenario.flat.rolling_for(model)
     )
     static, u, v, a = initial_state(system, scenario, r[0], rd[0], model, rdd[0])
+    jump = np.zeros_like(rdd)
+    if contact_law(model).rigid and not scenario.flat.rolling_for(model):  # the same jumps as the fast route
+        times = flat_curvature_jumps_s(scenario.flat, scenario.vehicle.wheel_radius_m, run.speed_m_s, t[-1])
+        spans = (np.arange(n_steps), np.arange(1, n_steps + 1))
+        rdd, jump = jumps_within_steps(spans, dt_s, times, scenario.flat.wheel - 1, rd, rdd)
     keep = contact.kept_dofs(system)
     am, ac = 4 / dt_s**2, 2 / dt_s
     forces = np.zeros((n_steps + 1, 4))
@@ -73,6 +79,12 @@ def dense_newmark(scenario, dt_s: float, n_steps: int, with_supports: bool = Fal
         v_new = ac * (u_new - u) - v
         a = am * (u_new - u) - 4 / dt_s * v - a
         u, v = u_new, v_new
+        if jump[n].any():  # restart at t_n⁺: the reduced equations' accelerations under the true r̈
+            none = np.zeros(4)
+            a = a + np.linalg.solve(
+                M, contact.reduced_load(system, x_w[n], np.zeros(system.n_dofs), none, none, jump[n])
+            )
+            rdd[n] = rdd[n] + jump[n]
         if law.code == HERTZ:
             coords[n] = u
             continue

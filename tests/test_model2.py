@@ -1,10 +1,12 @@
-"""Model 2 (rigid mass-to-mass contact): the constraint's time derivatives and the stiff-spring limit."""
+"""Model 2 (rigid mass-to-mass contact): the constraint's time derivatives, the stiff-spring limit and
+the flat's curvature jumps."""
 
 import numpy as np
 import pytest
 
-from vti.model import build_system, preset, simulate
+from vti.model import build_system, integrate, preset, simulate
 from vti.model.contact import constraint_matrix, reduced_matrices
+from vti.model.curvature_jumps import jumps_within_steps
 from vti.model.metrics import compare_signals
 from vti.model.vehicle import wheel_positions
 
@@ -73,3 +75,35 @@ def test_initial_accelerations_satisfy_the_reduced_equations_of_motion():
     M_red, C_res, K_res = reduced_matrices(system, x_w, s.run.speed_m_s)
     rhs = reduced_load(system, x_w, system.gravity_load, r0, rd0, rdd0) - C_res @ v[keep] - K_res @ u[keep]
     np.testing.assert_allclose(M_red @ a[keep], rhs, rtol=0, atol=1e-9 * np.abs(rhs).max())
+
+
+def test_a_step_holding_a_curvature_jump_takes_its_exact_impulse():
+    """r̈ jumps from 0 to c at τ inside a step: the r̈ that step ends on makes the trapezoid of r̈ over
+    it equal its change of ṙ, c·(t_end − τ) (closed form), and the restart is the rest of the jump;
+    every other step keeps its r̈ and no restart."""
+    grid = np.arange(11) * 0.5
+    tau, c = 2.3, 4.0
+    rd = c * np.maximum(grid - tau, 0.0)[:, None] * np.array([0.0, 1.0])
+    rdd = c * (grid > tau)[:, None] * np.array([0.0, 1.0])
+    spans = (np.arange(0, 10, 2), np.arange(2, 11, 2))  # steps of two grid points
+    used, restart = jumps_within_steps(spans, 0.5, np.array([tau]), 1, rd, rdd)
+    a, b = 4, 6  # the step (2.0, 3.0] s holds τ
+    assert 0.5 * (used[b, 1] + rdd[a, 1]) * (grid[b] - grid[a]) == pytest.approx(c * (grid[b] - tau))
+    assert restart[b, 1] == pytest.approx(c - used[b, 1])
+    others = np.ones(11, dtype=bool)
+    others[b] = False
+    assert np.array_equal(used[others], rdd[others]) and not restart[others].any() and not restart[:, 0].any()
+
+
+def test_rigid_contact_extremes_do_not_move_with_where_the_flat_edges_fall_between_steps():
+    """With each curvature jump taken exactly within its step (curvature_jumps.py), steps of 20, 18.6
+    and 17.4 µs give the same peak and minimum within 0.5 % of the static load at 100 km/h; the
+    mean of the step's two end values instead moved them by 4 %."""
+    s = preset("converged", {"run.model": 2, "run.speed_kmh": 100, "run.travel_m": 3.0, "rail.n_harmonics": 150})
+    extremes = []
+    for dt in (20e-6, 18.6e-6, 17.4e-6):
+        r = integrate(s, dt_s=dt)
+        static = r.static_contact_force_N.mean()
+        extremes.append((r.contact_force_peak_N()[0] / static, r.contact_force_lowest_N()[0] / static))
+    spread = np.ptp(np.array(extremes), axis=0)
+    assert spread.max() < 0.005, spread

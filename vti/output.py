@@ -106,10 +106,13 @@ def run_text(summary: dict, scenario: Scenario) -> str:
             ],
         )  # fmt: skip
     elif error:
+        edges = error.get("rigid_edges")
         extremes += (
             f"\n\nestimated error (a priori, {error['time_scale']}): {100 * error['relative']:.2g} % of its period;"
-            " --check-convergence measures it"
-        )
+            + (f" Model 2 at the flat's edges, from the rail's k: {100 * edges['relative']:.2g} % of the static load;"
+               if edges else "")
+            + " --check-convergence measures it"
+        )  # fmt: skip
     coarse, impact, ring = (summary.get(key) for key in ("coarse_dt_s", "impact_dt_s", "ring_down_dt_s"))
     notes = []
     if ring:  # the record's rows leave the contact mode to finer steps around the flat

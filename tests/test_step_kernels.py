@@ -16,7 +16,7 @@ from vti.model.contact_laws import HERTZ, LINEAR, SPRING, contact_force, zhai_fl
 from vti.model.foundation_layout import MIRROR, TWISTED, FoundationLayout
 from vti.model.rail_basis import rail_basis
 from vti.model.sleeper_space import Arrow
-from vti.model.step_loop import _solve_contacts
+from vti.model.step_loop import _solve_contacts, restart_at_jump
 from vti.model.stepping import build_stepper
 from vti.model.track import Zone
 
@@ -291,3 +291,24 @@ def test_fill_rows_is_linear_between_its_end_rows():
     expected[1:8] = (1 - w) * rows[0] + w * rows[8]
     sk.fill_rows(rows, 0, 8)
     assert np.allclose(rows, expected, rtol=0, atol=1e-15)
+
+
+def test_restart_at_a_curvature_jump_keeps_the_constraint_at_the_acceleration_level():
+    """After r̈ moves by δ, the new accelerations satisfy the constraint's δÿ_w = Φᵀδa_z + δ, with
+    M_r δa_z = −Φ δP (the rail) and M_w δÿ_w = δP (the wheels), solved in plain numpy."""
+    n_w, nz = 4, 30
+    prb, mass, wheel_mass = RNG.normal(size=(n_w, nz)), RNG.uniform(20, 200, nz), RNG.uniform(400, 600, n_w)
+    jump = np.array([0.0, 3.0e3, 0.0, -1.0e3])
+    ah, mu, shift = RNG.normal(size=nz), RNG.normal(size=n_w), np.full(n_w, 7.0)
+    ah0, mu0 = ah.copy(), mu.copy()
+    assert restart_at_jump(
+        jump, prb, mass, wheel_mass, ah, mu, shift, np.zeros((n_w, n_w)), np.zeros(n_w), np.zeros(n_w)
+    )
+    dP = np.linalg.solve(np.diag(1 / wheel_mass) + (prb / mass) @ prb.T, jump)
+    assert np.allclose(mu - mu0, dP) and np.allclose(shift, dP)
+    assert np.allclose(ah - ah0, -(prb.T @ dP) / mass)
+    assert np.allclose(dP / wheel_mass, prb @ (ah - ah0) + jump)  # the constraint, at t⁺
+    assert not restart_at_jump(
+        np.zeros(n_w), prb, mass, wheel_mass, ah, mu, shift, *(np.zeros((n_w, n_w)), np.zeros(n_w), np.zeros(n_w))
+    )
+    assert not shift.any()

@@ -1,7 +1,8 @@
 """Solver speed on the default pass: 40 m at 36 km/h (4 s simulated), 1 mm flat on wheel 1.
 
 Prints one table row per (preset, model): k, degrees of freedom, time steps, the median wall
-time of N runs (result assembly included, numba compilation excluded by a warm-up run), and
+time of N runs (result assembly included, numba compilation excluded by a warm-up run; the rows'
+runs taken in turn, so their ratios see the same machine), and
 simulated seconds per wall second; then Model 2's cost relative to Model 1 on the same scenario.
 Rows: each preset with Models 1, 2 and Hertz (Model 2 on Model 1's time base), the converged preset
 with a soft spot and a transition (a heterogeneous track, the twisted foundation route), the same
@@ -28,14 +29,17 @@ from vti.model import build_system, preset, simulate  # noqa: E402
 from vti.model.track import HangingSleeper, Zone  # noqa: E402
 
 
-def time_runs(scenario, runs: int) -> tuple[float, object]:
-    simulate(scenario)  # warm-up: numba cache load, page faults
-    walls = []
+def time_rows(scenarios, runs: int) -> list[tuple[float, object]]:
+    """(median wall, last result) of each scenario, its runs taken in turn with the others' (round
+    robin), so that a ratio between two rows sees the same drift of this shared machine."""
+    walls = [[] for _ in scenarios]
+    results = [simulate(scenario) for scenario in scenarios]  # warm-up: numba cache load, page faults
     for _ in range(runs):
-        start = time.perf_counter()
-        result = simulate(scenario)
-        walls.append(time.perf_counter() - start)
-    return statistics.median(walls), result
+        for i, scenario in enumerate(scenarios):
+            start = time.perf_counter()
+            results[i] = simulate(scenario)
+            walls[i].append(time.perf_counter() - start)
+    return [(statistics.median(w), result) for w, result in zip(walls, results)]
 
 
 def machine_reference_us(repeats: int = 2000) -> float:
@@ -78,8 +82,8 @@ def scenarios(presets):
 def main(runs: int = 5, presets: tuple[str, ...] = ("paper", "converged")) -> list[dict]:
     reference_before = machine_reference_us()
     rows = []
-    for name, model, scenario in scenarios(presets):
-        wall, result = time_runs(scenario, runs)
+    table = scenarios(presets)
+    for (name, model, scenario), (wall, result) in zip(table, time_rows([row[2] for row in table], runs)):
         dofs = build_system(scenario).n_dofs - (4 if model == "2" else 0)
         rows.append({"preset": name, "model": model, "k": scenario.rail.n_harmonics, "dofs": dofs,
                      "steps": result.steps, "dt_s": result.dt_s, "median_wall_s": wall,

@@ -1,0 +1,66 @@
+"""Accurate by default: a run's automatic steps and k put its peak and minimum contact force within
+0.5 % of the static wheel load of the refined run (every step 4 times shorter; twice the harmonics),
+over the laws, speeds 10–200 km/h, deeper and sharp flats and a rough rail (the slow set's version
+of benchmarks/accuracy_table.py, over the converged track and the flat's first impacts)."""
+
+import functools
+
+import numpy as np
+import pytest
+
+from vti.model import integrate, preset
+
+TOLERANCE = 0.005  # of the static wheel load
+SPEEDS_KMH = (10.0, 36.0, 100.0, 200.0)
+EXTRA = (
+    ("hertz", 100.0, (("flat.depth_mm", 3.0),)),
+    ("hertz", 60.0, (("flat.depth_mm", 2.0), ("flat.shape", "sharp"))),
+    ("hertz", 100.0, (("flat.depth_mm", 0.0), ("roughness.profile", "fra4"), ("run.travel_m", 10.0))),
+)
+CASES = [(law, speed, ()) for law in (1, 2, "hertz") for speed in SPEEDS_KMH] + list(EXTRA)
+
+
+def _case_id(case) -> str:
+    law, speed, overrides = case
+    return f"{law}-{speed:g}kmh" + "".join(f"-{value}" for _, value in overrides)
+
+
+@functools.cache
+def _extremes(law, speed_kmh: float, overrides: tuple, refine: int = 1, k_factor: int = 1) -> np.ndarray:
+    """(peak, minimum) of the integration over the first wheel's impacts, ÷ the static wheel load."""
+    scenario = preset(
+        "converged",
+        {"run.model": law, "run.speed_kmh": speed_kmh, "run.travel_m": 5.0, "flat.depth_mm": 1.0, **dict(overrides)},
+    )
+    if k_factor != 1:
+        scenario = scenario.with_overrides({"rail.n_harmonics": k_factor * scenario.rail.n_harmonics})
+    result = integrate(scenario, refine=refine)
+    static = float(np.mean(result.static_contact_force_N))
+    return np.array([result.contact_force_peak_N().max(), result.contact_force_lowest_N().min()]) / static
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case", CASES, ids=[_case_id(c) for c in CASES])
+def test_default_extremes_are_within_half_a_percent_of_steps_four_times_shorter(case):
+    law, speed, overrides = case
+    difference = _extremes(law, speed, overrides, refine=4) - _extremes(law, speed, overrides)
+    assert np.abs(difference).max() < TOLERANCE, difference
+
+
+K_NOT_MET = pytest.mark.xfail(
+    strict=True,
+    reason="Model 2's rigid point contact meets the flat's edges with a force set by the rail's highest "
+    "harmonics: its minimum moves by 1.1 % (100 km/h) and 5.8 % (200 km/h) from k = 300 to 600 (README)",
+)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "case",
+    [pytest.param(c, marks=K_NOT_MET) if c[0] == 2 and c[1] >= 100 else c for c in CASES],
+    ids=[_case_id(c) for c in CASES],
+)
+def test_default_extremes_are_within_half_a_percent_of_twice_the_harmonics(case):
+    law, speed, overrides = case
+    difference = _extremes(law, speed, overrides, k_factor=2) - _extremes(law, speed, overrides)
+    assert np.abs(difference).max() < TOLERANCE, difference

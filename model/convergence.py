@@ -15,12 +15,15 @@ import math
 import numpy as np
 
 from .contact_laws import contact_law
+from .foundation import n_sleepers
 from .parameters import Scenario
+from .rail_matrices import resolves_sleeper_spacing
 from .timestep import coarse_time_scales, contact_period_s, resolved_time_scales, rigid_jump_ratio
 
 # Model 2's force at the flat's edges against the rail's resolution: the minimum's distance from
 # k → ∞ per unit of the jump ratio J (timestep.rigid_jump_ratio) at the converged k = 2l/l_s,
-# falling as 1/k² (fitted to k = 300, 600 and 1200 at 36–200 km/h, benchmarks/README.md)
+# falling as 1/k² (fitted to k = 300 and 600 at 36–200 km/h and k = 1200 at 100 km/h,
+# benchmarks/README.md; stated only where k resolves the sleeper spacing, as the fit does)
 RIGID_EDGE_ERROR_PER_JUMP = 8e-4
 
 
@@ -58,8 +61,12 @@ def a_priori_error(result) -> dict:
 
 
 def _rigid_edge_error(scenario: Scenario) -> float | None:
-    """The estimate of RIGID_EDGE_ERROR_PER_JUMP for a rigid contact on a flat wheel (None otherwise)."""
+    """The estimate of RIGID_EDGE_ERROR_PER_JUMP for a rigid contact on a flat wheel and a rail that
+    resolves the sleeper spacing (None otherwise)."""
+    rail = scenario.rail
     if not contact_law(scenario.run.model).rigid or scenario.flat.depth_m == 0 or scenario.run.speed_m_s == 0:
+        return None
+    if not resolves_sleeper_spacing(rail, n_sleepers(rail, scenario.foundation)):
         return None
     k, converged_k = scenario.rail.n_harmonics, 2 * scenario.rail.length_m / scenario.foundation.sleeper_spacing_m
     return RIGID_EDGE_ERROR_PER_JUMP * rigid_jump_ratio(scenario) * (converged_k / k) ** 2

@@ -14,6 +14,13 @@ from .compiled import kernel
 BLAS_MIN_ENTRIES = 1024
 
 
+@kernel(allocates=True)
+def blas_dot(a, b, out):
+    """out = a · b by BLAS: np.dot returns `out`, which needs NRT (compiled.py), so the products that
+    take BLAS for large operands call it here rather than np.dot themselves."""
+    np.dot(a, b, out)
+
+
 @kernel
 def probes(x, length, k, pos, out, derivatives, work):
     """φ(x_w) of the n_w wheels into rows 0..n_w−1 of out and, with `derivatives`, φ'(x_w), φ''(x_w)
@@ -54,7 +61,7 @@ def probes(x, length, k, pos, out, derivatives, work):
 def matvec(A, x, y):
     """y = A x."""
     if A.shape[0] * A.shape[1] >= 4 * BLAS_MIN_ENTRIES:
-        np.dot(A, x, y)
+        blas_dot(A, x, y)
         return
     for i in range(A.shape[0]):
         acc = 0.0
@@ -100,7 +107,7 @@ def _dots(a, X, c, y_out, i):
 def symmetric_times(A, XT, YT):
     """YT = (A X)ᵀ = XT A for a symmetric A and columns X stored as the rows of XT."""
     if A.shape[0] * A.shape[1] >= BLAS_MIN_ENTRIES:
-        np.dot(XT, A, YT)
+        blas_dot(XT, A, YT)
         return
     for i in range(A.shape[0]):
         c = 0
@@ -124,7 +131,7 @@ def columns_times(AT, x, y):
     four rows of AT per pass over y so that y is loaded and stored a quarter as often."""
     m, n = AT.shape
     if m * n >= 4 * BLAS_MIN_ENTRIES:
-        np.dot(x, AT, y)
+        blas_dot(x, AT, y)
         return
     for i in range(n):
         y[i] = 0.0
@@ -175,7 +182,7 @@ def rows_times(XT, A, YT):
     """YT = XT A, i.e. Aᵀ times the columns X stored as the rows of XT, for any A (`symmetric_times`
     walks the rows of a symmetric A instead, as its own columns)."""
     if A.shape[0] * A.shape[1] >= BLAS_MIN_ENTRIES:
-        np.dot(XT, A, YT)
+        blas_dot(XT, A, YT)
         return
     for c in range(XT.shape[0]):
         for j in range(A.shape[1]):

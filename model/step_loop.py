@@ -324,7 +324,7 @@ def _sleeper_space_response(rail, sup, mu, n_w, prb, work, new_z, ys_new):
         ys_new[i] = acc
 
 
-@kernel
+@kernel(allocates=True)
 def advance_steps(start, stop, stride, substeps, rail, fnd, veh, contact, sup, excitation, state, record, blowup_m):
     """March from record row `start` to row `stop` in steps of `stride` rows, each as `substeps` Newmark
     steps (stop − start a multiple of stride; the operators are built for dt = stride · excitation.dt /

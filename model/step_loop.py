@@ -176,6 +176,46 @@ class Record(NamedTuple):
     support: np.ndarray  # (n_t, n_h) the hanging sleepers' support forces
 
 
+class StepWork(NamedTuple):
+    """The loop's scratch arrays, made by `advance_steps` for `_march_rows` (which makes none)."""
+
+    prb: np.ndarray  # (3 n_w, n_z) row d·n_w + w: ψ_d(x_w), loop rail order
+    Xa: np.ndarray  # (1 + n_w, n_e) [b'_z, φ(x_w)…] as rows, even block
+    Ya: np.ndarray  # H_even times them
+    Xb: np.ndarray  # the odd block's
+    Yb: np.ndarray
+    YT: np.ndarray  # (1 + n_w + n_h, n_z) [H b'_z, HΦ_w, −Hβ] as rows, loop order (the supports' rows constant)
+    PY: np.ndarray  # (3 n_w, 1 + n_w + n_h) Ψᵀ [H b'_z, HΦ_w, −Hβ] (rows of unused derivatives stay 0)
+    BY: np.ndarray  # (n_h, 1 + n_w + n_h) β_h · [H b'_z, HΦ_w, −Hβ]
+    e_w: np.ndarray  # (n_h,) each
+    e_v: np.ndarray
+    x_now: np.ndarray  # (n_w,)
+    probe_work: np.ndarray  # (7, n_w)
+    bz: np.ndarray  # (n_z,) each
+    new_z: np.ndarray
+    ys_new: np.ndarray  # (2h,) each
+    w_s: np.ndarray
+    w_b: np.ndarray
+    pad_v: np.ndarray
+    r_s: np.ndarray
+    pad_load: np.ndarray
+    force: np.ndarray
+    load_s: np.ndarray
+    load_b: np.ndarray
+    r_p: np.ndarray  # (L, 2h)
+    b_s: np.ndarray  # (n_s,) each
+    cvs: np.ndarray
+    q_s: np.ndarray
+    new_s: np.ndarray
+    small: np.ndarray  # (n_mu, n_mu)
+    rhs: np.ndarray  # (n_mu,)
+    m0: np.ndarray  # (n_w,)
+    newton: tuple  # (residual (n_mu,), Jacobian (n_mu, n_mu), step (n_mu,))
+    rail_work: tuple  # SLEEPER_SPACE's (`_sleeper_space_products`; empty on DENSE_H)
+    mu_hi: np.ndarray  # (n_w,) each
+    mu_lo: np.ndarray
+
+
 @kernel(inline="always")
 def _solve_contacts(contact, n_w, small, rhs, mu, work, jac, step_out):
     """μ = law(g0 − J μ) with g0 = `rhs` and J = `small` (g is linear in μ): for a linear law
@@ -329,7 +369,49 @@ def advance_steps(start, stop, stride, substeps, rail, fnd, veh, contact, sup, e
     """March from record row `start` to row `stop` in steps of `stride` rows, each as `substeps` Newmark
     steps (stop − start a multiple of stride; the operators are built for dt = stride · excitation.dt /
     substeps, and stride · excitation.per_row a multiple of substeps), filling the rows a long step
-    passes over by linear interpolation (`fill_rows`); returns (last row done, status)."""
+    passes over by linear interpolation (`fill_rows`); returns (last row done, status). The scratch
+    arrays are made here, the steps taken by `_march_rows`, which makes none and so runs without
+    reference counting (compiled.py)."""
+    nz = state.u_z.shape[0]
+    h = state.u_f.shape[1] // 2
+    n_w = excitation.x_wheels0.shape[0]
+    ns = state.u_s.shape[0]
+    ne = rail.H_even.shape[0]
+    no = nz - ne
+    n_h = sup.element.shape[0]
+    n_mu = n_w + n_h
+    n_step_col = 1 + n_w
+    YT = np.zeros((1 + n_mu, nz))
+    for s_ in range(n_h):
+        for i in range(nz):
+            YT[n_step_col + s_, i] = sup.columns[s_, i]
+    sleeper_space = rail.route == SLEEPER_SPACE
+    nzs, n_base, n2 = (nz, rail.blocks[1, 1], 2 * h) if sleeper_space else (0, 0, 0)
+    n_buf = (1 + 3 * n_w) * max(n_base, n2)
+    rail_work = (
+        np.zeros(nzs), np.zeros(nzs), np.zeros((3 * n_w, nzs)), np.zeros((1 + 3 * n_w, n_base)),
+        np.zeros((1 + 3 * n_w, n2)), np.zeros(n2), np.zeros((1 + n_w, n2)), np.zeros((1 + n_w, n2)),
+        np.zeros(n2), np.zeros(n2), np.zeros(n_base), np.zeros(nzs), np.zeros(n_buf), np.zeros(n_buf),
+    )  # fmt: skip
+    z2 = 2 * h
+    work = StepWork(
+        prb=np.zeros((3 * n_w, nz)), Xa=np.zeros((n_step_col, ne)), Ya=np.zeros((n_step_col, ne)),
+        Xb=np.zeros((n_step_col, no)), Yb=np.zeros((n_step_col, no)), YT=YT, PY=np.zeros((3 * n_w, 1 + n_mu)),
+        BY=np.zeros((n_h, 1 + n_mu)), e_w=np.zeros(n_h), e_v=np.zeros(n_h), x_now=np.zeros(n_w),
+        probe_work=np.zeros((7, n_w)), bz=np.zeros(nz), new_z=np.zeros(nz), ys_new=np.zeros(z2), w_s=np.zeros(z2),
+        w_b=np.zeros(z2), pad_v=np.zeros(z2), r_s=np.zeros(z2), pad_load=np.zeros(z2), force=np.zeros(z2),
+        load_s=np.zeros(z2), load_b=np.zeros(z2), r_p=np.zeros((fnd.layers.shape[0], z2)), b_s=np.zeros(ns),
+        cvs=np.zeros(ns), q_s=np.zeros(ns), new_s=np.zeros(ns), small=np.zeros((n_mu, n_mu)), rhs=np.zeros(n_mu),
+        m0=np.zeros(n_w), newton=(np.zeros(n_mu), np.zeros((n_mu, n_mu)), np.zeros(n_mu)), rail_work=rail_work,
+        mu_hi=np.empty(n_w), mu_lo=np.empty(n_w),
+    )  # fmt: skip
+    return _march_rows(start, stop, stride, substeps, rail, fnd, veh, contact, sup, excitation, state, record,
+                       blowup_m, work)  # fmt: skip
+
+
+@kernel
+def _march_rows(start, stop, stride, substeps, rail, fnd, veh, contact, sup, excitation, state, record, blowup_m, work):
+    """`advance_steps` with its scratch arrays `work` (StepWork)."""
     nz = state.u_z.shape[0]
     h = state.u_f.shape[1] // 2
     n_w = excitation.x_wheels0.shape[0]
@@ -359,42 +441,25 @@ def advance_steps(start, stop, stride, substeps, rail, fnd, veh, contact, sup, e
     n_h = sup.element.shape[0]
     n_mu = n_w + n_h  # unknowns of the contact system: wheels, then hanging sleepers' supports
     n_step_col = 1 + n_w  # columns H is applied to each step; the supports' columns are constant
-    n_col = 1 + n_mu
     n_probes = 3 * n_w if contact.derivatives else n_w
     # ---- work arrays
-    prb = np.zeros((3 * n_w, nz))  # row d·n_w + w: ψ_d(x_w), loop rail order
-    Xa, Ya = np.zeros((n_step_col, ne)), np.zeros((n_step_col, ne))  # [b'_z, φ(x_w)…] as rows, even block, H times them
-    Xb, Yb = np.zeros((n_step_col, no)), np.zeros((n_step_col, no))
-    YT = np.zeros((n_col, nz))
-    for s_ in range(n_h):
-        for i in range(nz):
-            YT[n_step_col + s_, i] = sup.columns[s_, i]
-    PY = np.zeros((3 * n_w, n_col))  # Ψᵀ [H b'_z, HΦ_w, −Hβ] (rows of unused derivatives stay 0)
-    BY = np.zeros((n_h, n_col))  # β_h · [H b'_z, HΦ_w, −Hβ]
-    e_w, e_v = np.zeros(n_h), np.zeros(n_h)
+    prb, Xa, Ya, Xb, Yb, YT, PY, BY = work.prb, work.Xa, work.Ya, work.Xb, work.Yb, work.YT, work.PY, work.BY
+    e_w, e_v, x_now, probe_work = work.e_w, work.e_v, work.x_now, work.probe_work
+    bz, new_z, ys_new = work.bz, work.new_z, work.ys_new
+    w_s, w_b, pad_v, r_s, pad_load, force = work.w_s, work.w_b, work.pad_v, work.r_s, work.pad_load, work.force
     prb_used, PY_used = prb[:n_probes], PY[:n_probes]
-    x_now, probe_work = np.zeros(n_w), np.zeros((7, n_w))
-    bz, new_z, ys_new = np.zeros(nz), np.zeros(nz), np.zeros(2 * h)
-    w_s, w_b, pad_v, r_s = np.zeros(2 * h), np.zeros(2 * h), np.zeros(2 * h), np.zeros(2 * h)
-    pad_load, force = np.zeros(2 * h), np.zeros(2 * h)
     n_layers = fnd.layers.shape[0]
-    r_p, load_s, load_b = np.zeros((n_layers, 2 * h)), np.zeros(2 * h), np.zeros(2 * h)
+    r_p, load_s, load_b = work.r_p, work.load_s, work.load_b
     f_load = fnd.load if n_layers == 0 else (load_s, load_b)
     u_top, vh_top = fu_b, fvh_b
     if fnd.ground_layer >= 0:
         u_top, vh_top = state.u_p[fnd.ground_layer], state.vh_p[fnd.ground_layer]
-    b_s, cvs, q_s, new_s = np.zeros(ns), np.zeros(ns), np.zeros(ns), np.zeros(ns)
-    small, rhs, m0 = np.zeros((n_mu, n_mu)), np.zeros(n_mu), np.zeros(n_w)
+    b_s, cvs, q_s, new_s = work.b_s, work.cvs, work.q_s, work.new_s
+    small, rhs, m0 = work.small, work.rhs, work.m0
     sleeper_space = rail.route == SLEEPER_SPACE
-    nzs, n_base, n2 = (nz, rail.blocks[1, 1], 2 * h) if sleeper_space else (0, 0, 0)
-    n_buf = (1 + 3 * n_w) * max(n_base, n2)
-    rail_work = (
-        np.zeros(nzs), np.zeros(nzs), np.zeros((3 * n_w, nzs)), np.zeros((1 + 3 * n_w, n_base)),
-        np.zeros((1 + 3 * n_w, n2)), np.zeros(n2), np.zeros((1 + n_w, n2)), np.zeros((1 + n_w, n2)),
-        np.zeros(n2), np.zeros(n2), np.zeros(n_base), np.zeros(nzs), np.zeros(n_buf), np.zeros(n_buf),
-    )  # fmt: skip
-    work, jac, delta = np.zeros(n_mu), np.zeros((n_mu, n_mu)), np.zeros(n_mu)
-    mu_hi, mu_lo = np.empty(n_w), np.empty(n_w)
+    rail_work = work.rail_work
+    residual, jac, delta = work.newton
+    mu_hi, mu_lo = work.mu_hi, work.mu_lo
     for step in range(start + stride, stop + 1, stride):
         for w in range(n_w):
             mu_hi[w], mu_lo[w] = -np.inf, np.inf
@@ -518,7 +583,7 @@ def advance_steps(start, stop, stride, substeps, rail, fnd, veh, contact, sup, e
                 rhs[i] = -ke * (e_w[s_] + BY[s_, 0]) - sup.k_gap[s_] + sup.c[s_] * e_v[s_]
                 for j in range(n_mu):
                     small[i, j] = -ke * BY[s_, 1 + j] + (ke * sup.C[s_, j - n_w] if j >= n_w else 0.0)
-            if _solve_contacts(contact, n_w, small, rhs, state.mu, work, jac, delta) < 0:
+            if _solve_contacts(contact, n_w, small, rhs, state.mu, residual, jac, delta) < 0:
                 return step - stride, NO_CONTACT_CONVERGENCE
             mu = state.mu
             for w in range(n_w):

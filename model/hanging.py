@@ -48,8 +48,11 @@ class HangingSupports:
         )
         return np.maximum(push, 0.0)
 
-    def closed_terms(self, vectors: np.ndarray, closed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(ΔK, ΔF) of the closed supports as springs: K_b d dᵀ and the load −K_b g d."""
+    def closed_terms(self, vectors: np.ndarray, closed: np.ndarray) -> tuple:
+        """(ΔK, ΔF) of the closed supports as springs: K_b d dᵀ and the load −K_b g d; (0.0, 0.0) when
+        none is closed, so that a track without hanging sleepers makes no n_dofs × n_dofs zeros."""
+        if not np.any(closed):
+            return 0.0, 0.0
         k = np.where(closed, self.stiffness_N_m, 0.0)
         return (vectors.T * k) @ vectors, -vectors.T @ (k * self.gap_m)
 

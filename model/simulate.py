@@ -55,7 +55,7 @@ def initial_state(system: System, scenario: Scenario, r0, rd0, model: int, rdd0=
     # above; Lᵀ M L is diagonal plus the wheels' rank-4 term, inverted by the Woodbury identity.
     M, C, K = system.full_matrices(x_w, contact_stiffness_N_m=0.0)
     dK, dF = system.hanging.closed_terms(system.hanging_vectors, static.support_force_N > 0)
-    K = K + dK
+    K += dK  # a new array (System.full_matrices)
     mass = np.diag(M)
     keep = contact.kept_dofs(system)
     W = contact.wheel_rows(system, x_w)

@@ -134,11 +134,13 @@ def _equilibrium(system: System, scenario: Scenario, x_w, r, law, dK, dF):
     if law.code == HERTZ:
         return _hertz_equilibrium(system, scenario, x_w, r, law, dK, dF)
     if not law.rigid:
-        K = system.stiffness_matrix(x_w) + dK
+        K = system.stiffness_matrix(x_w)
+        K += dK
         q = _solve(system, K, system.gravity_load + system.contact_irregularity_load(x_w, r) + dF)
         a = system.contact_vectors(x_w)
         return q, scenario.vehicle.contact_stiffness_N_m * (a @ q + r)
-    K = system.stiffness_matrix(x_w, contact_stiffness_N_m=0.0) + dK
+    K = system.stiffness_matrix(x_w, contact_stiffness_N_m=0.0)
+    K += dK
     keep = contact.kept_dofs(system)
     W = contact.wheel_rows(system, x_w)
     K_red = contact.project(K, keep, W, W)
@@ -171,7 +173,8 @@ def _hertz_equilibrium(system: System, scenario: Scenario, x_w, r, law, dK=0.0, 
     for _ in range(50):
         stiffness = hertz_in_series(np.maximum(delta, 1e-9 * g), g, series)[1]  # dP/dδ, kept > 0 while a wheel lifts
         offset = force - stiffness * delta
-        K = system.stiffness_matrix(x_w, stiffness) + dK
+        K = system.stiffness_matrix(x_w, stiffness)
+        K += dK
         load = system.gravity_load + dF - a.T @ (stiffness * r) - a.T @ offset
         q = _solve(system, K, load)
         delta = a @ q + r

@@ -219,10 +219,14 @@ def rail_operators(
 
 
 def choose_rail_route(system: System, layout: FoundationLayout, law: ContactLaw) -> int:
-    """The cheaper of the two routes for this track (sleeper_space.cheaper_route)."""
-    n_base = system.sleeper_fold.base.shape[1]
+    """The cheaper of the two routes for this track (sleeper_space.cheaper_route). The sleeper space's
+    cost grows with the fold's base columns, so where the dense route is cheaper even with none the
+    fold (the basis at the sleepers folded, a System property computed on first use) is not needed."""
     symmetric = layout.kind == MIRROR and system.sleeper_props.is_mirror_symmetric()
-    return cheaper_route(system.n_rail, system.n_sleepers, n_base, symmetric, len(WHEELS), law.rigid)
+    sizes = (system.n_rail, system.n_sleepers)
+    if cheaper_route(*sizes, 0, symmetric, len(WHEELS), law.rigid) == DENSE_H:
+        return DENSE_H
+    return cheaper_route(*sizes, system.sleeper_fold.base.shape[1], symmetric, len(WHEELS), law.rigid)
 
 
 def vehicle_and_contact_operators(system: System, dt_s: float, law: ContactLaw) -> tuple[VehicleOps, ContactOps]:

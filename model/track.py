@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -187,22 +188,32 @@ class SleeperProperties:
     def n(self) -> int:
         return len(self.x_m)
 
-    @property
+    # The properties below are asked for several times per run (the set-up's stages each decide on
+    # them), so each is computed once: the arrays are not changed after construction.
+    @cached_property
     def has_under_sleeper_pads(self) -> bool:
         return bool(np.any(self.under_sleeper_pad_stiffness_N_m > 0))
 
-    @property
+    @cached_property
     def has_under_ballast_mat(self) -> bool:
         return bool(np.any(self.under_ballast_mat_stiffness_N_m > 0))
 
     def is_uniform(self) -> bool:
         """Every sleeper, block and inner link alike (the end ties may differ only with the inner links)."""
+        return self._uniform
+
+    def is_mirror_symmetric(self) -> bool:
+        """Unchanged by the mirror i ↔ N − 1 − i (and of the links j ↔ N − j)."""
+        return self._mirror_symmetric
+
+    @cached_property
+    def _uniform(self) -> bool:
         return all(
             np.all(a == a[0]) for a in (getattr(self, name) for name in self.__dataclass_fields__ if name != "x_m")
         )
 
-    def is_mirror_symmetric(self) -> bool:
-        """Unchanged by the mirror i ↔ N − 1 − i (and of the links j ↔ N − j)."""
+    @cached_property
+    def _mirror_symmetric(self) -> bool:
         return all(
             np.array_equal(a, a[::-1])
             for a in (getattr(self, name) for name in self.__dataclass_fields__ if name != "x_m")

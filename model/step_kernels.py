@@ -72,9 +72,22 @@ def matvec(A, x, y):
 
 @kernel(inline="always")
 def _dots(a, X, c, y_out, i):
-    """y_out[c..c+3, i] = a · X[c..c+3] (fewer at the end): up to four sums share each load of a."""
+    """y_out[c..c+3, i] = a · X[c..c+3] (fewer at the end): up to four sums share each load of a, five
+    when five are left (the loop's 1 + n_w columns with four wheels, else a pass of four and one of one)."""
     n = a.shape[0]
     left = X.shape[0] - c
+    if left == 5:
+        x0, x1, x2, x3, x4 = X[c], X[c + 1], X[c + 2], X[c + 3], X[c + 4]
+        s0, s1, s2, s3, s4 = 0.0, 0.0, 0.0, 0.0, 0.0
+        for j in range(n):
+            aj = a[j]
+            s0 += aj * x0[j]
+            s1 += aj * x1[j]
+            s2 += aj * x2[j]
+            s3 += aj * x3[j]
+            s4 += aj * x4[j]
+        y_out[c, i], y_out[c + 1, i], y_out[c + 2, i], y_out[c + 3, i], y_out[c + 4, i] = s0, s1, s2, s3, s4
+        return 5
     if left >= 4:
         x0, x1, x2, x3 = X[c], X[c + 1], X[c + 2], X[c + 3]
         s0, s1, s2, s3 = 0.0, 0.0, 0.0, 0.0

@@ -107,6 +107,7 @@ def build_tasks(
     build = _scenario_builder(base_args, factors, scenario_from_args)
     tasks: dict[str, Task] = {}
     hashes = []
+    costs: dict[str, float] = {}  # by the scenario without its roughness seed, which the cost does not depend on
     for index, point in enumerate(points):
         try:
             scenario = build(point)
@@ -115,7 +116,11 @@ def build_tasks(
             scenario = scenario.with_overrides({"roughness.seed": seed})
             if ground:
                 bands.check_sampling(checked_time_step(scenario))
-            cost_s = estimate_cost(scenario).seconds + SCENARIO_OVERHEAD_S
+            unseeded = scenario.with_overrides({"roughness.seed": 0})
+            key = unseeded.to_json()
+            if key not in costs:
+                costs[key] = estimate_cost(unseeded).seconds + SCENARIO_OVERHEAD_S
+            cost_s = costs[key]
             task = Task(index, hash_hex, point, scenario, seed, cost_s, ground=ground)
         except ParameterError as error:
             key = json.dumps({"fixed": fixed_json, "vary": point}, sort_keys=True)

@@ -19,6 +19,19 @@ from __future__ import annotations
 
 import numpy as np
 
+from .contact_laws import contact_law
+from .irregularity import flat_curvature_jumps_s
+from .parameters import Scenario
+
+
+def rigid_jump_times_s(scenario: Scenario, duration_s: float) -> np.ndarray:
+    """When the flat's curvature jumps under its wheel in (0, duration_s], for a rigid contact on a
+    radial flat (the only flat Model 2 takes); empty for every other run."""
+    if not contact_law(scenario.run.model).rigid or scenario.flat.rolling_for(scenario.run.model):
+        return np.zeros(0)
+    run = scenario.run
+    return flat_curvature_jumps_s(scenario.flat, scenario.vehicle.wheel_radius_m, run.speed_m_s, duration_s)
+
 
 def jumps_within_steps(
     spans: tuple[np.ndarray, np.ndarray], grid_dt_s: float, jump_times_s: np.ndarray, wheel: int, rd, rdd

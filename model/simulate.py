@@ -13,9 +13,9 @@ import numpy as np
 from . import contact
 from . import foundation as fnd
 from .contact_laws import HERTZ, contact_law
-from .curvature_jumps import jumps_within_steps
+from .curvature_jumps import jumps_within_steps, rigid_jump_times_s
 from .errors import DivergenceError, ParameterError
-from .irregularity import flat_curvature_jumps_s, rail_profile, wheel_irregularities
+from .irregularity import rail_profile, wheel_irregularities
 from .parameters import Scenario
 from .result import Result
 from .static import static_solution
@@ -236,12 +236,10 @@ def integrate(
         r_e, rd_e, rdd_e = at_landings
     r, rd, rdd = (np.ascontiguousarray(x[::per_row]) for x in (r_e, rd_e, rdd_e))
     restart_e = np.zeros((0, x_w.shape[1]))
-    if law.rigid and not scenario.flat.rolling_for(model):
-        # the flat's curvature jumps taken exactly within their steps (curvature_jumps.py)
-        jumps = flat_curvature_jumps_s(scenario.flat, scenario.vehicle.wheel_radius_m, run.speed_m_s, run.duration_s)
-        if jumps.size:
-            spans = planned.step_spans(n_steps)
-            rdd_e, restart_e = jumps_within_steps(spans, dt / per_row, jumps, scenario.flat.wheel - 1, rd_e, rdd_e)
+    jumps = rigid_jump_times_s(scenario, run.duration_s)  # taken exactly within their steps (curvature_jumps.py)
+    if jumps.size:
+        spans = planned.step_spans(n_steps)
+        rdd_e, restart_e = jumps_within_steps(spans, dt / per_row, jumps, scenario.flat.wheel - 1, rd_e, rdd_e)
     n_w = x_w.shape[1]
     if state0 is None:
         report(0, n_steps)

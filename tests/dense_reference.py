@@ -8,8 +8,8 @@ import numpy as np
 
 from vti.model import contact
 from vti.model.contact_laws import HERTZ, contact_law, hertz_in_series
-from vti.model.curvature_jumps import jumps_within_steps
-from vti.model.irregularity import flat_curvature_jumps_s, rail_profile, wheel_irregularities
+from vti.model.curvature_jumps import jumps_within_steps, rigid_jump_times_s
+from vti.model.irregularity import rail_profile, wheel_irregularities
 from vti.model.simulate import initial_state
 from vti.model.system import build_system
 from vti.model.vehicle import WHEELS, wheel_positions
@@ -28,8 +28,8 @@ def dense_newmark(scenario, dt_s: float, n_steps: int, with_supports: bool = Fal
     )
     static, u, v, a = initial_state(system, scenario, r[0], rd[0], model, rdd[0])
     jump = np.zeros_like(rdd)
-    if contact_law(model).rigid and not scenario.flat.rolling_for(model):  # the same jumps as the fast route
-        times = flat_curvature_jumps_s(scenario.flat, scenario.vehicle.wheel_radius_m, run.speed_m_s, t[-1])
+    times = rigid_jump_times_s(scenario, t[-1])  # the same jumps as the fast route
+    if times.size:
         spans = (np.arange(n_steps), np.arange(1, n_steps + 1))
         rdd, jump = jumps_within_steps(spans, dt_s, times, scenario.flat.wheel - 1, rd, rdd)
     keep = contact.kept_dofs(system)

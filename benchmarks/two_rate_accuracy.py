@@ -1,17 +1,18 @@
 """Two-rate stepping against the same run without long steps (a script, not a test).
 
-For each Hertz run of the table (converged preset, 40 m of travel) the automatic, two-rate run
+For each Hertz (or Model 2) run of the table (converged preset, 40 m of travel) the automatic, two-rate run
 (model/step_schedule.py) is compared with the run on the same fine and impact steps everywhere but
 without long steps (`integrate(long_steps=False)`): the peak and minimum contact force (the
 integration's, Result.contact_force_peak_N) and the largest difference of the whole force history, in % of
 the static wheel load P0, and the largest difference of the force into the subgrade, in % of its
 peak. Prints a markdown table.
 
-    python benchmarks/two_rate_accuracy.py
+    python benchmarks/two_rate_accuracy.py [--model hertz|2]
 """
 
 from __future__ import annotations
 
+import argparse
 import dataclasses
 import os
 
@@ -25,8 +26,12 @@ from vti.model.track import Zone  # noqa: E402
 UBM = {"foundation.under_ballast_mat_stiffness_N_m": 30e6, "foundation.under_ballast_mat_damping_N_s_m": 23.87e3}
 
 
-def cases():
-    base = preset("converged", {"flat.depth_mm": 1.0, "run.travel_m": 40.0, "run.model": "hertz", "run.speed_kmh": 36})
+def cases(model="hertz"):
+    base = preset("converged", {"flat.depth_mm": 1.0, "run.travel_m": 40.0, "run.model": model, "run.speed_kmh": 36})
+    if model == 2:  # the rigid contact takes neither a sharp flat nor a rough rail's long steps
+        for v in (10, 36, 60, 120):
+            yield f"{v} km/h, 1 mm flat", base.with_overrides({"run.speed_kmh": v})
+        return
     for v in (10, 36, 120, 200):
         yield f"{v} km/h, 1 mm flat", base.with_overrides({"run.speed_kmh": v})
     yield "100 km/h, 3 mm flat", base.with_overrides({"run.speed_kmh": 100, "flat.depth_mm": 3})
@@ -55,15 +60,19 @@ def row(label: str, scenario) -> str:
     )
 
 
-def main() -> None:
+def main(model="hertz") -> None:
+    law = "Hertz" if model == "hertz" else f"Model {model}"
     print(
-        "| run (Hertz, converged, 40 m) | steps taken / record rows | Δ peak [% P0] | Δ min [% P0] | "
+        f"| run ({law}, converged, 40 m) | steps taken / record rows | Δ peak [% P0] | Δ min [% P0] | "
         "max Δ force history [% P0] | max Δ subgrade force [% of its peak] |"
     )
     print("| --- | --- | --- | --- | --- | --- |")
-    for label, scenario in cases():
+    for label, scenario in cases(model):
         print(row(label, scenario), flush=True)
 
 
 if __name__ == "__main__":
-    main()
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--model", default="hertz", choices=("hertz", "2"), help="the contact law (default hertz)")
+    args = parser.parse_args()
+    main("hertz" if args.model == "hertz" else 2)

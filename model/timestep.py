@@ -127,11 +127,13 @@ def automatic_time_step(scenario: Scenario) -> float:
 
 
 def _coarse_limits(scenario: Scenario) -> dict[str, tuple[float, float]]:
-    """`_limits` without the flat and, for a stiff contact on a smooth rail, without the contact mode,
-    which only an impact excites: what the long steps away from a flat's passages resolve."""
+    """`_limits` without the flat and, for Hertz and the rigid contact on a smooth rail, without the
+    contact mode, which only an impact excites there: what the long steps away from a flat's passages
+    resolve. (Model 1's soft spring keeps its slow mode: 24 steps of it are no finer than the flat's.)"""
     limits = _limits(scenario)
     limits.pop("wheel-flat passage (L_f / V)", None)
-    if contact_law(scenario.run.model).code == HERTZ and scenario.roughness.profile == "none":
+    law = contact_law(scenario.run.model)
+    if (law.code == HERTZ or law.rigid) and scenario.roughness.profile == "none":
         limits.pop("contact mode period")
     return limits
 

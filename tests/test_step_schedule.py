@@ -18,9 +18,9 @@ simulate_module = importlib.import_module("vti.model.simulate")
 RNG = np.random.default_rng(11)
 
 
-def hertz_pass(**overrides):
-    """Hertz over 8 m with a 1 mm flat on a rail that resolves the sleeper spacing (k = N = 150), as the
-    impact's substeps ask (timestep.substeps)."""
+def flat_pass(**overrides):
+    """Hertz (unless `run.model` says otherwise) over 8 m with a 1 mm flat on a rail that resolves the
+    sleeper spacing (k = N = 150), as the impact's substeps ask (timestep.substeps)."""
     base = {"flat.depth_mm": 1.0, "run.model": "hertz", "run.speed_kmh": 36.0, "run.travel_m": 8.0}
     return preset("paper", {**base, "rail.n_harmonics": 150, **overrides})
 
@@ -46,7 +46,7 @@ def test_plan_covers_the_run_and_steps_finely_wherever_asked(stride):
 def test_change_of_step_keeps_displacement_velocity_and_acceleration(zones):
     """The converted state equals the state built directly for the new step from the same (u, v, a),
     also when the two steps order the rail coordinates differently."""
-    scenario = dataclasses.replace(hertz_pass(), zones=zones)
+    scenario = dataclasses.replace(flat_pass(), zones=zones)
     system = build_system(scenario)
     law = contact_law("hertz")
     fine, coarse = build_stepper(system, 1.6e-4, law), build_stepper(system, 12 * 1.6e-4, law)
@@ -60,11 +60,12 @@ def test_change_of_step_keeps_displacement_velocity_and_acceleration(zones):
         assert y.size == 0 or np.allclose(x, y, rtol=1e-9, atol=1e-9 * max(1.0, np.abs(y).max())), name
 
 
-@pytest.mark.parametrize("speed_kmh", [36.0, 120.0])
-def test_two_rate_run_agrees_with_the_fine_step_throughout(speed_kmh):
+@pytest.mark.parametrize("model, speed_kmh", [("hertz", 36.0), ("hertz", 120.0), (2, 36.0)])
+def test_two_rate_run_agrees_with_the_fine_step_throughout(model, speed_kmh):
     """Peak and minimum contact force within 0.2 % of the static load of the run on the fine step
-    everywhere (the accuracy budget is 0.5 %), the whole force history within 1 %."""
-    scenario = hertz_pass(**{"run.speed_kmh": speed_kmh})
+    everywhere (the accuracy budget is 0.5 %), the whole force history within 1 %: for Hertz and for
+    the rigid contact, whose wheel-on-pad mode also rings only after an impact."""
+    scenario = flat_pass(**{"run.model": model, "run.speed_kmh": speed_kmh})
     two_rate = simulate(scenario)
     assert two_rate.info["coarse_dt_s"] >= 2 * two_rate.dt_s
     fine = integrate(scenario, long_steps=False)
@@ -98,7 +99,7 @@ def test_a_flight_outside_the_windows_drops_the_long_steps_and_widens_the_subste
     over wider windows, and its result is that run's: the wheel flies, no long step in it."""
     monkeypatch.setattr(ss, "RING_CONTACT_PERIODS", 0.0)
     asked = _schedules_asked(monkeypatch)
-    scenario = hertz_pass(**{"run.speed_kmh": 150.0, "flat.depth_mm": 2.0, "flat.shape": "sharp"})
+    scenario = flat_pass(**{"run.speed_kmh": 150.0, "flat.depth_mm": 2.0, "flat.shape": "sharp"})
     result = integrate(scenario, impact_periods=0.0)
     assert asked[0] == {"long_steps": True, "impact_periods": 0.0}
     assert asked[1] == {"long_steps": False, "impact_periods": simulate_module.RING_CONTACT_PERIODS}
@@ -111,7 +112,7 @@ def test_a_flight_beyond_the_impacts_substeps_widens_them(monkeypatch):
     10 contact periods on): the wheel is still in flight after the substeps, so the run is redone
     with them over the ring-down windows, keeping its long steps."""
     asked = _schedules_asked(monkeypatch)
-    scenario = hertz_pass(**{"run.speed_kmh": 150.0, "flat.depth_mm": 2.0, "flat.shape": "sharp"})
+    scenario = flat_pass(**{"run.speed_kmh": 150.0, "flat.depth_mm": 2.0, "flat.shape": "sharp"})
     result = integrate(scenario, impact_periods=0.0)
     assert asked[:2] == [{"long_steps": True, "impact_periods": 0.0},
                          {"long_steps": True, "impact_periods": simulate_module.RING_CONTACT_PERIODS}]  # fmt: skip
@@ -121,7 +122,7 @@ def test_a_flight_beyond_the_impacts_substeps_widens_them(monkeypatch):
 def test_no_long_steps_where_the_coarse_rule_gains_nothing():
     """Model 1's soft contact sets nearly the same step with or without the flat: no long steps, only
     the impact's substeps (a quarter of the record's step over the flat's passages)."""
-    result = simulate(hertz_pass(**{"run.model": 1}))
+    result = simulate(flat_pass(**{"run.model": 1}))
     summary = result.summary()
     assert "coarse_dt_s" not in result.info and summary["coarse_dt_s"] is None
     assert summary["impact_dt_s"] == pytest.approx(result.dt_s / 4)
@@ -131,7 +132,7 @@ def test_no_long_steps_where_the_coarse_rule_gains_nothing():
 def test_substeps_everywhere_are_the_single_rate_run_at_the_substep(monkeypatch):
     """n Newmark steps per record row equal the run whose record step is n times shorter, at every
     n-th row of it (the excitation on the substeps' grid, the record only at rows)."""
-    scenario = hertz_pass(**{"run.travel_m": 1.0, "flat.first_impact_m": 0.3})
+    scenario = flat_pass(**{"run.travel_m": 1.0, "flat.first_impact_m": 0.3})
     plan_with = ss.with_substeps
     monkeypatch.setattr(ss, "with_substeps", lambda plan, impact, n, ring: plan_with(plan, np.ones_like(impact), n, n))
     substeps = integrate(scenario, long_steps=False)
@@ -166,7 +167,7 @@ def test_the_text_and_the_explorer_summary_state_every_step_of_a_two_rate_run():
     from vti import charts
     from vti.output import run_text
 
-    result = simulate(hertz_pass())
+    result = simulate(flat_pass())
     summary = result.summary()
     coarse_ms = f"{summary['coarse_dt_s'] * 1e3:.4g} ms elsewhere"
     assert coarse_ms in run_text(summary, result.scenario)
@@ -191,7 +192,7 @@ def test_the_contact_mode_the_record_step_leaves_out_is_resolved_by_the_substeps
     record's own (at 10 km/h both are 2 ms)."""
     from vti.model.timestep import STEPS_PER_CONTACT_PERIOD, contact_period_s
 
-    scenario = hertz_pass(**{"run.speed_kmh": speed_kmh})
+    scenario = flat_pass(**{"run.speed_kmh": speed_kmh})
     result = simulate(scenario)
     period = contact_period_s(scenario)
     assert result.dt_s > 2 * period / STEPS_PER_CONTACT_PERIOD

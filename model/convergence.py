@@ -22,9 +22,10 @@ from .timestep import coarse_time_scales, contact_period_s, resolved_time_scales
 
 # Model 2's force at the flat's edges against the rail's resolution: the minimum's distance from
 # k → ∞ per unit of the jump ratio J (timestep.rigid_jump_ratio) at the converged k = 2l/l_s,
-# falling as 1/k² (fitted to k = 300 and 600 at 36–200 km/h and k = 1200 at 100 km/h,
-# benchmarks/README.md; stated only where k resolves the sleeper spacing, as the fit does)
-RIGID_EDGE_ERROR_PER_JUMP = 8e-4
+# falling as 1/k². The largest figure per unit of J measured (150 and 200 km/h, k = 300–2400,
+# benchmarks/README.md), so that it is an upper bound: at 100 km/h and below it states up to twice
+# the distance. Stated only where k resolves the sleeper spacing, as the fit does.
+RIGID_EDGE_ERROR_PER_JUMP = 1.05e-3
 
 
 def _worst_period_error(scales: dict, dt_s: float) -> tuple[float, str | None]:

@@ -43,13 +43,15 @@ def test_check_convergence_flag_reports_both_reruns(capsys):
 
 
 @pytest.mark.slow
-def test_rigid_edge_estimate_matches_the_minimum_moving_with_k():
-    """Model 2's minimum at the flat's edges settles slowly in k: from k = 300 to 600 at 100 km/h it
-    moves by about 1 % of the static load, which the a-priori `rigid_edges` figure (its distance
-    from k → ∞, fitted with k = 1200 too) must state to within a factor of two."""
-    s = preset("converged", {"run.model": 2, "run.speed_kmh": 100, "run.travel_m": 3.0})
+@pytest.mark.parametrize("speed_kmh", [100.0, 200.0])
+def test_rigid_edge_estimate_bounds_the_minimum_moving_with_k(speed_kmh):
+    """Model 2's minimum at the flat's edges settles slowly in k: from k = 300 to 600 it moves by
+    about 1 % of the static load at 100 km/h and 6 % at 200 km/h (two passages of a 1 mm flat). The
+    a-priori `rigid_edges` figure, its distance from k → ∞, must be larger than that move (the
+    distance is more) and not more than 2.5 times it."""
+    s = preset("converged", {"run.model": 2, "run.speed_kmh": speed_kmh, "run.travel_m": 5.0})
     coarse, fine = integrate(s), integrate(s.with_overrides({"rail.n_harmonics": 600}))
     static = float(np.mean(coarse.static_contact_force_N))
     moved = abs(fine.contact_force_lowest_N().min() - coarse.contact_force_lowest_N().min()) / static
     estimate = coarse.summary()["estimated_error"]["rigid_edges"]["relative"]
-    assert moved > 0.005 and moved < estimate < 2 * moved
+    assert moved > 0.005 and moved < estimate < 2.5 * moved

@@ -1,10 +1,13 @@
 """Solver speed on the default pass: 40 m at 36 km/h (4 s simulated), 1 mm flat on wheel 1.
 
-Prints one table row per (preset, model): k, degrees of freedom, time steps, the median wall
+Prints one table row per (preset, model): k, degrees of freedom, record rows and the time steps
+taken (long steps and substeps counted), the median wall
 time of N runs (result assembly included, numba compilation excluded by a warm-up run; the rows'
 runs taken in turn, so their ratios see the same machine), and
 simulated seconds per wall second; then Model 2's cost relative to Model 1 on the same scenario.
-Rows: each preset with Models 1, 2 and Hertz (Model 2 on Model 1's time base), the converged preset
+Rows: each preset with Models 1, 2 and Hertz, each on its own automatic steps (the accuracy the
+targets are met at), and Model 2 on Model 1's record step throughout (the per-step cost; on the
+converged preset that run is not accurate: 14 % low on the peak at 36 km/h), the converged preset
 with a soft spot and a transition (a heterogeneous track, the twisted foundation route), the same
 with a hanging sleeper (1 mm gap), the uniform one on an under-ballast mat, and Hertz
 on the explorer's default at 36 and 120 km/h. Targets: paper ≤ 50 ms; converged ≤ 300 ms; Model 2
@@ -69,7 +72,8 @@ def scenarios(presets):
     for name in presets:
         one = preset(name, {**base, "run.model": 1})
         dt = simulate(one).dt_s
-        rows += [(name, "1", one), (name, "2", one.with_overrides({"run.model": 2, "run.dt_s": dt})),
+        rows += [(name, "1", one), (name, "2", one.with_overrides({"run.model": 2})),
+                 (name, "2 on 1's steps", one.with_overrides({"run.model": 2, "run.dt_s": dt})),
                  (name, "hertz", one.with_overrides({"run.model": "hertz"}))]  # fmt: skip
         if name == "converged":
             rows.append((name, "1 + zones", dataclasses.replace(one, zones=ZONES)))
@@ -84,20 +88,21 @@ def main(runs: int = 5, presets: tuple[str, ...] = ("paper", "converged")) -> li
     rows = []
     table = scenarios(presets)
     for (name, model, scenario), (wall, result) in zip(table, time_rows([row[2] for row in table], runs)):
-        dofs = build_system(scenario).n_dofs - (4 if model == "2" else 0)
+        dofs = build_system(scenario).n_dofs - (4 if model.startswith("2") else 0)
         rows.append({"preset": name, "model": model, "k": scenario.rail.n_harmonics, "dofs": dofs,
-                     "steps": result.steps, "dt_s": result.dt_s, "median_wall_s": wall,
+                     "rows": result.steps, "steps": result.info.get("time_steps_taken", result.steps), "dt_s": result.dt_s, "median_wall_s": wall,
                      "sim_per_wall": result.t_s[-1] / wall})  # fmt: skip
-    print(f"{'preset':10s} {'model':>15s} {'k':>4s} {'DOFs':>5s} {'steps':>6s} {'median wall [ms]':>17s} "
+    print(f"{'preset':10s} {'model':>15s} {'k':>4s} {'DOFs':>5s} {'rows':>6s} {'steps':>6s} {'median wall [ms]':>17s} "
           f"{'sim s / wall s':>15s}")  # fmt: skip
     for r in rows:
-        print(f"{r['preset']:10s} {r['model']:>15s} {r['k']:4d} {r['dofs']:5d} {r['steps']:6d} "
+        print(f"{r['preset']:10s} {r['model']:>15s} {r['k']:4d} {r['dofs']:5d} {r['rows']:6d} {r['steps']:6d} "
               f"{r['median_wall_s'] * 1e3:17.1f} {r['sim_per_wall']:15.1f}")  # fmt: skip
     wall = {(r["preset"], r["model"]): r["median_wall_s"] for r in rows}
     for name in presets:
         one = wall[(name, "1")]
-        print(f"{name}: Model 2 / Model 1 = {wall[(name, '2')] / one:.2f}, Hertz / Model 1 = "
-              f"{wall[(name, 'hertz')] / one:.2f}")  # fmt: skip
+        on_ones = wall[(name, "2 on 1's steps")] / one
+        print(f"{name}: Model 2 / Model 1 = {wall[(name, '2')] / one:.2f} (on Model 1's steps {on_ones:.2f}), "
+              f"Hertz / Model 1 = {wall[(name, 'hertz')] / one:.2f}")  # fmt: skip
     if ("converged", "1 + zones") in wall:
         uniform = wall[("converged", "1")]
         for label in ("1 + zones", "1 + zones + hang", "1 + ubm"):

@@ -18,7 +18,7 @@ from .contact_laws import contact_law
 from .foundation import n_sleepers
 from .parameters import Scenario
 from .rail_matrices import resolves_sleeper_spacing
-from .timestep import coarse_time_scales, contact_period_s, resolved_time_scales, rigid_jump_ratio
+from .timestep import FLAT_PASSAGE, coarse_time_scales, contact_period_s, resolved_time_scales, rigid_jump_ratio
 
 # Model 2's force at the flat's edges against the rail's resolution: the minimum's distance from
 # k → ∞ per unit of the jump ratio J (timestep.rigid_jump_ratio) at the converged k = 2l/l_s,
@@ -38,24 +38,31 @@ def _worst_period_error(scales: dict, dt_s: float) -> tuple[float, str | None]:
 
 
 def a_priori_error(result) -> dict:
-    """{method, relative, time_scale}: the largest period error of the resolved time scales at dt; a
-    two-rate run (step_schedule.py) adds the same for its long step and the scales it resolves, and
-    for the ring-down's substeps and the contact mode where they resolve it; a rigid contact on a flat
-    wheel adds `rigid_edges`, its extremes' distance from k → ∞ relative to the static wheel load."""
-    worst, what = _worst_period_error(resolved_time_scales(result.scenario), result.dt_s)
-    out = {"method": "a priori: period error (ω·dt)²/12 of the fastest resolved time scale",
+    """{method, relative, time_scale}: the largest period error over the time scales each of the run's
+    steps resolves. The record step resolves the record's scales, except the flat's passage where the
+    impact's substeps take it (`impact`); a two-rate run (step_schedule.py) adds its long step and
+    the scales it resolves (`long_steps`), and the ring-down's substeps with the contact mode where
+    they resolve it (`ring_down`). `relative` and `time_scale` are the worst of them all. A rigid
+    contact on a flat wheel adds `rigid_edges`, its extremes' distance from k → ∞ relative to the
+    static wheel load."""
+    scenario, info = result.scenario, result.info
+    record = resolved_time_scales(scenario)
+    parts = {}
+    if info.get("impact_dt_s") and FLAT_PASSAGE in record:  # the whole passage is on impact steps
+        parts["impact"] = (info["impact_dt_s"], {FLAT_PASSAGE: record.pop(FLAT_PASSAGE)})
+    if info.get("coarse_dt_s"):
+        parts["long_steps"] = (info["coarse_dt_s"], coarse_time_scales(scenario))
+    if info.get("ring_down_dt_s"):  # the contact mode, left to the ring-down's substeps (timestep.substeps)
+        parts["ring_down"] = (info["ring_down_dt_s"], {"contact mode period": contact_period_s(scenario)})
+    worst, what = _worst_period_error(record, result.dt_s)
+    out = {"method": "a priori: period error (ω·dt)²/12 of the fastest time scale each step resolves",
            "relative": worst, "time_scale": what}  # fmt: skip
-    coarse_dt = result.info.get("coarse_dt_s")
-    if coarse_dt:
-        worst, what = _worst_period_error(coarse_time_scales(result.scenario), coarse_dt)
-        out["long_steps"] = {"dt_s": coarse_dt, "relative": worst, "time_scale": what}
-        out["relative"] = max(out["relative"], worst)
-    ring_dt = result.info.get("ring_down_dt_s")
-    if ring_dt:  # the contact mode, left to the ring-down's substeps (timestep.substeps)
-        worst, what = _worst_period_error({"contact mode period": contact_period_s(result.scenario)}, ring_dt)
-        out["ring_down"] = {"dt_s": ring_dt, "relative": worst, "time_scale": what}
-        out["relative"] = max(out["relative"], worst)
-    edges = _rigid_edge_error(result.scenario)
+    for name, (dt_s, scales) in parts.items():
+        error, scale = _worst_period_error(scales, dt_s)
+        out[name] = {"dt_s": dt_s, "relative": error, "time_scale": scale}
+        if error > out["relative"]:
+            out["relative"], out["time_scale"] = error, scale
+    edges = _rigid_edge_error(scenario)
     if edges is not None:
         out["rigid_edges"] = {"relative": edges, "what": "Model 2's force at the flat's edges against the rail's k"}
     return out

@@ -45,6 +45,7 @@ IMPACT_KINK_COMPRESSION_FRACTION = 0.5
 # 1 mm flat at 100 km/h). The step is RIGID_JUMP_RAIL_PERIODS · T_k / J.
 RIGID_JUMP_RAIL_PERIODS = 2.0
 RECORD_ROUNDING_LOSS = 0.1  # automatic_time_step
+FLAT_PASSAGE = "wheel-flat passage (L_f / V)"  # the name of that time scale
 
 
 def static_wheel_load_N(scenario: Scenario) -> float:
@@ -78,7 +79,7 @@ def _limits(scenario: Scenario) -> dict[str, tuple[float, float]]:
         scales["sleeper bay passage (l_s / V)"] = (f.sleeper_spacing_m / speed, STEPS_PER_BAY)
         if scenario.flat.depth_m > 0:
             chord = flat_chord_length_m(scenario.flat.depth_m, v.wheel_radius_m)
-            scales["wheel-flat passage (L_f / V)"] = (chord / speed, STEPS_PER_FLAT)
+            scales[FLAT_PASSAGE] = (chord / speed, STEPS_PER_FLAT)
         if scenario.roughness.profile != "none":
             scales["shortest roughness wavelength / V"] = (
                 scenario.roughness.wavelength_min_m / speed,
@@ -131,7 +132,7 @@ def _coarse_limits(scenario: Scenario) -> dict[str, tuple[float, float]]:
     contact mode, which only an impact excites there: what the long steps away from a flat's passages
     resolve. (Model 1's soft spring keeps its slow mode: 24 steps of it are no finer than the flat's.)"""
     limits = _limits(scenario)
-    limits.pop("wheel-flat passage (L_f / V)", None)
+    limits.pop(FLAT_PASSAGE, None)
     law = contact_law(scenario.run.model)
     if (law.code == HERTZ or law.rigid) and scenario.roughness.profile == "none":
         limits.pop("contact mode period")
@@ -203,7 +204,7 @@ def checked_time_step(scenario: Scenario) -> float:
     dt = scenario.run.dt_s
     if dt is None:
         return automatic_time_step(scenario)
-    minimum = {"sleeper bay passage (l_s / V)": MIN_STEPS_PER_BAY, "wheel-flat passage (L_f / V)": MIN_STEPS_PER_FLAT}
+    minimum = {"sleeper bay passage (l_s / V)": MIN_STEPS_PER_BAY, FLAT_PASSAGE: MIN_STEPS_PER_FLAT}
     for what, (duration, _) in _limits(scenario).items():
         if what in minimum and dt > duration / minimum[what]:
             raise ParameterError(

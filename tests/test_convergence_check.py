@@ -18,6 +18,29 @@ def test_default_summary_states_dt_k_and_an_a_priori_error():
     assert error["time_scale"]
 
 
+@pytest.mark.parametrize("model", [1, 2, "hertz"])
+def test_the_flat_passage_is_judged_at_the_step_that_takes_it(model):
+    """On the converged preset every law takes the flat's passage on impact substeps: the a-priori
+    error judges the passage at that step, not at the record's (7 steps per passage, 6.7 %), and the
+    figure stated is the worst of every step's, named by its time scale."""
+    from vti.model.parameters import flat_chord_length_m
+    from vti.model.timestep import FLAT_PASSAGE
+
+    s = preset("converged", {"run.model": model, "run.travel_m": 3.0})
+    result = simulate(s)
+    error = result.summary()["estimated_error"]
+    passage_s = flat_chord_length_m(s.flat.depth_m, s.vehicle.wheel_radius_m) / s.run.speed_m_s
+    impact_dt = result.info["impact_dt_s"]
+    assert impact_dt < result.dt_s and error["impact"]["time_scale"] == FLAT_PASSAGE
+    assert error["impact"]["relative"] == pytest.approx((2 * np.pi * impact_dt / passage_s) ** 2 / 12)
+    parts = [error[name] for name in ("impact", "long_steps", "ring_down") if name in error]
+    assert error["relative"] >= max(part["relative"] for part in parts)
+    assert error["relative"] < 0.01 and error["time_scale"] != FLAT_PASSAGE
+    paper = simulate(preset("paper", {"run.model": model, "run.travel_m": 3.0})).summary()["estimated_error"]
+    if "impact" not in paper:  # no substeps (Model 1 on the paper's k = 10): the record step takes the passage
+        assert paper["time_scale"] == FLAT_PASSAGE and paper["relative"] > 0.05
+
+
 def test_refining_dt_moves_the_extremes_less_than_the_coarse_step_does():
     """The check measures: halving every step changes the peak by what the check reports, and halving
     them again by less (second-order convergence of the average-acceleration rule)."""

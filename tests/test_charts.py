@@ -118,6 +118,22 @@ def test_summary_markdown_reports_forces_loss_and_cost(results):
         assert headline in text
 
 
+def test_summary_markdown_states_k_and_each_runs_estimated_error():
+    """k and the a-priori error with the time scale it comes from, per run; Model 2 on a flat wheel
+    on a rail that resolves the sleeper spacing adds what the rail's k leaves at the flat's edges."""
+    runs = {
+        "Hertz": simulate(preset("converged", {"run.model": "hertz", "run.travel_m": 2.0})),
+        "Model 2": simulate(preset("converged", {"run.model": 2, "run.travel_m": 2.0})),
+    }
+    text = charts.summary_markdown(runs)
+    errors = [r.summary()["estimated_error"] for r in runs.values()]
+    assert "| rail harmonics k | 300 | 300 |" in text
+    cells = " | ".join(f"{100 * e['relative']:.2g} ({e['time_scale']})" for e in errors)
+    assert f"| estimated error (a priori, % of a period) | {cells} |" in text
+    edges = f"{100 * errors[1]['rigid_edges']['relative']:.2g}"
+    assert f"| Model 2 at the flat's edges, from k [% of P0] | — | {edges} |" in text
+
+
 def test_a_ghost_is_grey_and_dashed_under_the_runs_and_left_out_after_its_run_ended(results):
     r, first = results["Model 1"], results["Model 2"]
     ghost = ("previous: 30 km/h, Model 2", first)

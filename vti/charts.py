@@ -460,9 +460,24 @@ def summary_rows(results: dict) -> tuple[list[str], list[list[str]]]:
         ),
         row("steps", lambda s: str(s["steps"])),
         row("time steps taken", lambda s: str(s.get("time_steps_taken", s["steps"]))),
-        row("solve time [s]", lambda s: f"{s['wall_time_s']:.3f}"),
+        row("rail harmonics k", lambda s: str(s["n_harmonics"])),
+        row("estimated error (a priori, % of a period)", _a_priori_cell),
     ]
+    if any("rigid_edges" in (s.get("estimated_error") or {}) for s in summaries.values()):
+        rows.append(row("Model 2 at the flat's edges, from k [% of P0]", _rigid_edges_cell))
+    rows.append(row("solve time [s]", lambda s: f"{s['wall_time_s']:.3f}"))
     return header, rows
+
+
+def _a_priori_cell(summary: dict) -> str:
+    """The run's a-priori error and the time scale it comes from (model/convergence.py)."""
+    error = summary.get("estimated_error") or {}
+    return f"{100 * error['relative']:.2g} ({error['time_scale']})" if "time_scale" in error else "—"
+
+
+def _rigid_edges_cell(summary: dict) -> str:
+    edges = (summary.get("estimated_error") or {}).get("rigid_edges")
+    return f"{100 * edges['relative']:.2g}" if edges else "—"
 
 
 def loss_lines(results: dict, limit: int = 20) -> list[tuple[str, list[str]]]:

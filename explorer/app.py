@@ -354,10 +354,10 @@ class ExplorerApp:
         self.playback.hold(status.state in ("computing", "superseded"))
         if status.state == "computing":
             self.gui_progress.visible = True
-        elif status.state == "solved":
-            self.gui_state.content = f"Solved in {status.seconds:.2f} s"
+        elif status.state == "solved":  # the stale note and the bar go before the page reads "Solved"
             self.gui_progress.visible = False
             self.gui_stale.visible = False
+            self.gui_state.content = f"Solved in {status.seconds:.2f} s"
             self._start_sweep()
         elif status.state == "error":
             self.gui_stale.visible = False

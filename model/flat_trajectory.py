@@ -56,6 +56,30 @@ def _rounded_drop_table(depth_m: float, radius_m: float):
     return phi, drop, slope, np.gradient(slope, phi), reach
 
 
+def turn_times_s(flat, radius_m: float, speed_m_s: float, duration_s: float) -> np.ndarray:
+    """Times in (0, duration_s] when the flat's centre is under its wheel: where the rolling path
+    turns from falling to rising, with a kink (the point of support jumps across the hollow, or from
+    the leading corner to the trailing one). Empty without a flat or at rest."""
+    if flat.depth_m == 0 or speed_m_s <= 0:
+        return np.zeros(0)
+    centre = flat.first_impact_m + flat_chord_length_m(flat.depth_m, radius_m) / 2
+    turn = 2 * math.pi * radius_m
+    n = int(math.floor((speed_m_s * duration_s - centre) / turn)) + 1
+    t = (centre + turn * np.arange(max(n, 0))) / speed_m_s
+    return t[(t > 0) & (t <= duration_s)]
+
+
+def falling_curvature_max_1_m(flat, radius_m: float) -> float:
+    """The largest curvature d²δ/ds² of the path while it falls into the flat [1/m]: what the wheel's
+    inertia must follow to keep contact (1/R for a sharp flat, about 1.7 1/m for a 1 mm rounded one)."""
+    if flat.depth_m == 0:
+        return 0.0
+    if flat.shape == "sharp":
+        return 1.0 / radius_m
+    _, _, _, curvature, _ = _rounded_drop_table(float(flat.depth_m), float(radius_m))
+    return float(curvature.max()) / radius_m**2
+
+
 def rolling_drop(s_m, flat, radius_m: float):
     """(δ, dδ/ds, d²δ/ds²) of the centre's drop at rolled distance s [m] (0 away from the flat).
 

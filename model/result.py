@@ -253,7 +253,8 @@ class Result:
         each one's largest support force and the share of the run its gap was closed. ``dt_s`` is
         the record's (and the fine) step; a two-rate run (step_schedule.py) also gives the long step
         it takes away from the flat, ``coarse_dt_s`` (null otherwise), the finer step it takes over
-        each impact, ``impact_dt_s`` (null without), the step around the flat's passages where the
+        each impact, ``impact_dt_s`` (null without), the finer one where a rolling wheel's path turns
+        over the flat, ``turn_dt_s`` (null without), the step around the flat's passages where the
         record's rows leave the contact mode to it, ``ring_down_dt_s`` (null otherwise), and
         ``time_steps_taken``.
         """
@@ -288,6 +289,7 @@ class Result:
             "dt_s": float(self.dt_s),
             "coarse_dt_s": self.info.get("coarse_dt_s"),
             "impact_dt_s": self.info.get("impact_dt_s"),
+            "turn_dt_s": self.info.get("turn_dt_s"),
             "ring_down_dt_s": self.info.get("ring_down_dt_s"),
             "time_steps_taken": int(self.info.get("time_steps_taken", self.steps)),
             "estimated_error": self.info.get("estimated_error") or a_priori_error(self),

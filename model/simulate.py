@@ -296,7 +296,8 @@ def integrate(
         return seg.step_rows * ring_substeps > 1
 
     has_long = any(is_long(seg) for seg in plan)
-    impact_dt = min(seg.step_rows for seg in plan) * dt
+    impact_dt = min(seg.step_rows for seg in plan if seg.substeps <= impact_substeps) * dt  # the passages'
+    turn_dt = min(seg.step_rows for seg in plan) * dt  # finer where a rolling path turns
     steps_said = (
         f"dt = {dt:.3g} s"
         + (f", long steps of {long_dt:.3g} s" if has_long else "")
@@ -354,6 +355,7 @@ def integrate(
             "time_steps_taken": steps_taken,
             **({"coarse_dt_s": long_dt} if has_long else {}),
             **({"impact_dt_s": impact_dt} if impact_dt < dt else {}),
+            **({"turn_dt_s": turn_dt} if turn_dt < impact_dt else {}),
             **({"ring_down_dt_s": dt / ring_substeps} if ring_substeps > 1 else {}),
         },
     )

@@ -17,10 +17,11 @@ from typing import NamedTuple
 import numpy as np
 
 from .contact_laws import contact_law
+from .flat_trajectory import turn_times_s
 from .irregularity import flat_drop_m
 from .parameters import Scenario
 from .step_kernels import from_predictors, to_predictors
-from .timestep import coarse_time_step, contact_period_s, substeps
+from .timestep import coarse_time_step, contact_period_s, follow_ratio, substeps
 
 LEAD_COARSE_STEPS = 1  # fine steps start this many long steps before the flat reaches the contact
 RING_CONTACT_PERIODS = 10  # ... and go on this many periods of the contact mode after it has passed
@@ -30,6 +31,17 @@ IMPACT_CONTACT_PERIODS = 0.5  # the impact's substeps last this many contact per
 # jumps (timestep.impact_time_step), not its slow wheel-on-pad mode: the extremes move by less than
 # 0.3 % of the static load between windows of 0.02 and 0.5 of that mode's period
 IMPACT_CONTACT_PERIODS_RIGID = 0.1
+# Where the rolling path turns (flat_trajectory.turn_times_s) the force, falling until then, rises
+# steeply: a step across the turn errs with where the turn falls in it (at 36 km/h, with the record
+# step scaled by 0.9–1.1, the least force read up to 0.82 % of the static load high and the peak up
+# to 0.59 %, against every step /8). So the record rows from the turn to this many contact periods
+# after it take TURN_SUBSTEP_FACTOR times the impact's substeps (then within 0.25 % and 0.07 %; twice
+# the substeps left 0.37 % and 0.13 %; the row holding the turn alone left the peak 0.54 % off at
+# 50 km/h), while the wheel can follow the path (timestep.follow_ratio below TURN_FOLLOW_RATIO): a
+# wheel in flight at the turn does not feel it, and its landing is the impact's own.
+TURN_CONTACT_PERIODS = 0.1
+TURN_SUBSTEP_FACTOR = 3
+TURN_FOLLOW_RATIO = 2.0
 
 
 class Segment(NamedTuple):
@@ -120,6 +132,38 @@ def with_substeps(plan: list[Segment], impact: np.ndarray, substeps: int, ring_s
     return out
 
 
+def finer_rows(plan: list[Segment], rows: np.ndarray, substeps: int) -> list[Segment]:
+    """`plan` with the steps ending on `rows` (one per row) split off from their one-row segments and
+    taken in at least `substeps` Newmark steps per row."""
+    if not rows.any():
+        return plan
+    out: list[Segment] = []
+    for seg in plan:
+        if seg.stride != 1 or seg.substeps >= substeps:
+            out.append(seg)
+            continue
+        row = seg.start
+        while row < seg.stop:
+            fine = bool(rows[row + 1])
+            stop = row + 1
+            while stop < seg.stop and bool(rows[stop + 1]) == fine:
+                stop += 1
+            out.append(Segment(row, stop, 1, substeps if fine else seg.substeps))
+            row = stop
+    return out
+
+
+def turn_rows(n_rows: int, dt_s: float, times_s: np.ndarray, after_s: float) -> np.ndarray:
+    """Rows a step ends on from the one whose step holds a time of `times_s` to `after_s` after it
+    (one per row, row r's step spanning ((r − 1) dt, r dt])."""
+    rows = np.zeros(n_rows, dtype=bool)
+    for t in times_s:
+        first = max(1, int(math.ceil(t / dt_s - 1e-9)))
+        last = min(n_rows - 1, int(math.ceil((t + after_s) / dt_s - 1e-9)))
+        rows[first : last + 1] = True
+    return rows
+
+
 def impact_contact_periods(scenario: Scenario) -> float:
     """How many contact periods the impact's substeps go on after each passage, by law."""
     return IMPACT_CONTACT_PERIODS_RIGID if contact_law(scenario.run.model).rigid else IMPACT_CONTACT_PERIODS
@@ -208,6 +252,10 @@ def run_plan(scenario: Scenario, dt_s: float, n_steps: int, automatic: bool = Tr
     periods = impact_contact_periods(scenario) if impact_periods is None else impact_periods
     plan = step_schedule(scenario, dt_s, flat_active, contact_period_s(scenario), impact, ring,
                          long_steps=long_steps, refine=refine, impact_periods=periods)  # fmt: skip
+    if rolling and impact > ring and follow_ratio(scenario) < TURN_FOLLOW_RATIO:
+        turns = turn_times_s(scenario.flat, scenario.vehicle.wheel_radius_m, run.speed_m_s, n_steps * dt_s)
+        rows = turn_rows(n_steps + 1, dt_s, turns, TURN_CONTACT_PERIODS * contact_period_s(scenario))
+        plan = finer_rows(plan, rows, TURN_SUBSTEP_FACTOR * impact)
     return RunPlan(plan, ring, impact)
 
 

@@ -12,6 +12,7 @@ import math
 
 from .contact_laws import HERTZ, contact_law
 from .errors import ParameterError
+from .flat_trajectory import falling_curvature_max_1_m
 from .foundation import n_sleepers
 from .irregularity import flat_curvature_jump_1_m
 from .parameters import Scenario, flat_chord_length_m
@@ -176,6 +177,16 @@ def rigid_jump_ratio(scenario: Scenario) -> float:
     v = scenario.vehicle
     jump_N = v.wheel_mass_kg * scenario.run.speed_m_s**2 * flat_curvature_jump_1_m(scenario.flat, v.wheel_radius_m)
     return jump_N / static_wheel_load_N(scenario)
+
+
+def follow_ratio(scenario: Scenario) -> float:
+    """M_w V² κ / P_0, κ the rolling path's largest curvature as it falls into the flat
+    (flat_trajectory.falling_curvature_max_1_m): the downward pull the wheel's inertia needs to follow
+    the path against the static wheel load. Below about 1 the wheel keeps contact over the flat (its
+    least force is roughly P_0 (1 − ratio)); well above it, it flies."""
+    v = scenario.vehicle
+    curvature = falling_curvature_max_1_m(scenario.flat, v.wheel_radius_m)
+    return v.wheel_mass_kg * scenario.run.speed_m_s**2 * curvature / static_wheel_load_N(scenario)
 
 
 def top_rail_mode_period_s(rail) -> float:

@@ -64,3 +64,33 @@ def test_default_extremes_are_within_half_a_percent_of_twice_the_harmonics(case)
     law, speed, overrides = case
     difference = _extremes(law, speed, overrides, k_factor=2) - _extremes(law, speed, overrides)
     assert np.abs(difference).max() < TOLERANCE, difference
+
+
+PHASE_CASES = ((36.0, ()), (30.0, (("flat.shape", "sharp"),)))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "case", PHASE_CASES, ids=[f"{v:g}kmh" + "".join(f"-{x}" for _, x in o) for v, o in PHASE_CASES]
+)
+def test_hertz_extremes_do_not_move_with_where_the_wheels_path_turns_between_steps(case):
+    """Hertz where the wheel follows the rolling path over a 1 mm flat: with the record step scaled
+    by 0.9, 1 and 1.1 (the same rules; the path's turn falls elsewhere in its step) the peak and the
+    minimum stay within 0.3 % of the static load of the run with every step 8 times shorter. Without
+    the finer steps at the turn (step_schedule.TURN_SUBSTEP_FACTOR) they moved by up to 0.82 % (36 km/h)
+    and 0.51 % (the sharp flat at 30 km/h)."""
+    from vti.model.timestep import automatic_time_step
+
+    speed, overrides = case
+    scenario = preset(
+        "converged",
+        {"run.model": "hertz", "run.speed_kmh": speed, "run.travel_m": 5.0, "flat.depth_mm": 1.0, **dict(overrides)},
+    )
+    fine = integrate(scenario, refine=8, long_steps=False)
+    static = float(np.mean(fine.static_contact_force_N))
+    reference = np.array([fine.contact_force_peak_N().max(), fine.contact_force_lowest_N().min()])
+    dt = automatic_time_step(scenario)
+    for scale in (0.9, 1.0, 1.1):
+        run = integrate(scenario, dt_s=scale * dt, long_steps=False)
+        extremes = np.array([run.contact_force_peak_N().max(), run.contact_force_lowest_N().min()])
+        assert np.abs(extremes - reference).max() / static < 0.003, (scale, (extremes - reference) / static)

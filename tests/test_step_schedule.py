@@ -135,6 +135,7 @@ def test_substeps_everywhere_are_the_single_rate_run_at_the_substep(monkeypatch)
     scenario = flat_pass(**{"run.travel_m": 1.0, "flat.first_impact_m": 0.3})
     plan_with = ss.with_substeps
     monkeypatch.setattr(ss, "with_substeps", lambda plan, impact, n, ring: plan_with(plan, np.ones_like(impact), n, n))
+    monkeypatch.setattr(ss, "TURN_FOLLOW_RATIO", 0.0)  # the same n at the path's turn too
     substeps = integrate(scenario, long_steps=False)
     n = round(substeps.dt_s / substeps.info["impact_dt_s"])
     assert n > 1 and substeps.info["impact_dt_s"] == pytest.approx(substeps.dt_s / n)
@@ -201,6 +202,39 @@ def test_the_contact_mode_the_record_step_leaves_out_is_resolved_by_the_substeps
     assert result.info["coarse_dt_s"] >= result.dt_s
     everywhere_ring_down = result.steps * result.dt_s / result.info["ring_down_dt_s"]
     assert result.info["time_steps_taken"] < everywhere_ring_down / 2
+
+
+@pytest.mark.parametrize("speed_kmh, turns_finer", [(36.0, True), (120.0, False)])
+def test_rows_where_the_wheels_path_turns_take_finer_steps_while_the_wheel_follows_it(speed_kmh, turns_finer):
+    """Over a 1 mm flat the wheel follows the rolling path at 36 km/h (follow ratio 0.8) and flies at
+    120 km/h (8.8): only the first takes TURN_SUBSTEP_FACTOR times the impact's substeps, on the rows
+    from each turn of the path to TURN_CONTACT_PERIODS after it, and reports that step."""
+    from vti.model.flat_trajectory import turn_times_s
+    from vti.model.timestep import automatic_time_step, contact_period_s, follow_ratio
+
+    scenario = preset("converged", {"run.model": "hertz", "run.speed_kmh": speed_kmh, "flat.depth_mm": 1.0,
+                                    "run.travel_m": 8.0})  # fmt: skip
+    assert (follow_ratio(scenario) < ss.TURN_FOLLOW_RATIO) == turns_finer
+    dt = automatic_time_step(scenario)
+    n_rows = int(round(scenario.run.duration_s / dt))
+    plan = ss.run_plan(scenario, dt, n_rows)
+    finest = {
+        row
+        for seg in plan.segments
+        if seg.substeps > plan.impact_substeps
+        for row in range(seg.start + 1, seg.stop + 1)
+    }
+    turns = turn_times_s(scenario.flat, scenario.vehicle.wheel_radius_m, scenario.run.speed_m_s, n_rows * dt)
+    after = ss.TURN_CONTACT_PERIODS * contact_period_s(scenario)
+    expected = {row for t in turns for row in range(int(np.ceil(t / dt)), int(np.ceil((t + after) / dt)) + 1)}
+    assert finest == (expected if turns_finer else set())
+    assert all(seg.substeps == ss.TURN_SUBSTEP_FACTOR * plan.impact_substeps for seg in plan.segments
+               if seg.substeps > plan.impact_substeps)  # fmt: skip
+    result = simulate(scenario)
+    if turns_finer:
+        assert result.info["turn_dt_s"] == pytest.approx(result.info["impact_dt_s"] / ss.TURN_SUBSTEP_FACTOR)
+    else:
+        assert "turn_dt_s" not in result.info and result.summary()["turn_dt_s"] is None
 
 
 def test_the_excitation_is_evaluated_wherever_the_loop_reads_it():

@@ -458,6 +458,10 @@ def summary_rows(results: dict) -> tuple[list[str], list[list[str]]]:
             "step over the impacts [ms]",
             lambda s: f"{s['impact_dt_s'] * 1e3:.4g}" if s.get("impact_dt_s") else "—",
         ),
+        row(
+            "step where the wheel's path turns [ms]",
+            lambda s: f"{s['turn_dt_s'] * 1e3:.4g}" if s.get("turn_dt_s") else "—",
+        ),
         row("steps", lambda s: str(s["steps"])),
         row("time steps taken", lambda s: str(s.get("time_steps_taken", s["steps"]))),
         row("rail harmonics k", lambda s: str(s["n_harmonics"])),

@@ -123,6 +123,8 @@ def run_text(summary: dict, scenario: Scenario) -> str:
         notes.append(f"{coarse * 1e3:.4g} ms elsewhere")
     if impact:
         notes.append(f"{impact * 1e3:.4g} ms over the impacts")
+    if summary.get("turn_dt_s"):
+        notes.append(f"{summary['turn_dt_s'] * 1e3:.4g} ms where the wheel's path turns")
     note = "; ".join(notes) or None
     steps = (
         summary["steps"]

@@ -114,22 +114,9 @@ def segments(fine: np.ndarray, stride: int, fine_substeps: int = 1) -> list[Segm
 def with_substeps(plan: list[Segment], impact: np.ndarray, substeps: int, ring_substeps: int = 1) -> list[Segment]:
     """The fine segments (one row per step, `ring_substeps` steps per row) split where `impact` (one
     per row) holds a row a step ends on, those rows taken in `substeps` Newmark steps each."""
-    if substeps == ring_substeps or not impact.any():
+    if substeps <= ring_substeps:
         return plan
-    out: list[Segment] = []
-    for seg in plan:
-        if (seg.stride, seg.substeps) != (1, ring_substeps):
-            out.append(seg)
-            continue
-        row = seg.start
-        while row < seg.stop:
-            fine = bool(impact[row + 1])
-            stop = row + 1
-            while stop < seg.stop and bool(impact[stop + 1]) == fine:
-                stop += 1
-            out.append(Segment(row, stop, 1, substeps if fine else ring_substeps))
-            row = stop
-    return out
+    return finer_rows(plan, impact, substeps)
 
 
 def finer_rows(plan: list[Segment], rows: np.ndarray, substeps: int) -> list[Segment]:

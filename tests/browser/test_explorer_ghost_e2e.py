@@ -40,6 +40,10 @@ def test_a_slider_change_leaves_the_previous_run_as_a_ghost_in_the_charts(explor
     )
     assert app.solved.values.speed_kmh == 60
     page.locator(".legendtext", has_text=GHOST).first.wait_for(timeout=WAIT_MS)
+    # paused from here: software WebGL redrawing the playing scene made each chart screenshot take ~6 s
+    page.get_by_role("tab", name="View").click()
+    page.get_by_role("checkbox", name="Playing").uncheck()
+    page.get_by_role("tab", name="Charts").click()
     page.wait_for_timeout(500)
     for title, name in (("Wheel–rail contact force", "force"), ("Rail shape at t", "rail_shape")):
         chart = page.locator(".js-plotly-plot", has_text=title)
@@ -48,7 +52,6 @@ def test_a_slider_change_leaves_the_previous_run_as_a_ghost_in_the_charts(explor
 
     # the 3D scene draws the previous run's rail, dipping where its wheels were at this time
     page.get_by_role("tab", name="View").click()
-    page.get_by_role("checkbox", name="Playing").uncheck()
     page.get_by_role("button", name="Side").click()
     page.wait_for_function(f"() => ({READ_GHOST_RAIL})()[0] && ({READ_GHOST_RAIL})()[1] < -0.01", timeout=WAIT_MS)
     page.wait_for_timeout(1500)

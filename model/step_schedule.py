@@ -32,13 +32,11 @@ IMPACT_CONTACT_PERIODS = 0.5  # the impact's substeps last this many contact per
 # 0.3 % of the static load between windows of 0.02 and 0.5 of that mode's period
 IMPACT_CONTACT_PERIODS_RIGID = 0.1
 # Where the rolling path turns (flat_trajectory.turn_times_s) the force, falling until then, rises
-# steeply: a step across the turn errs with where the turn falls in it (at 36 km/h, with the record
-# step scaled by 0.9–1.1, the least force read up to 0.82 % of the static load high and the peak up
-# to 0.59 %, against every step /8). So the record rows from the turn to this many contact periods
-# after it take TURN_SUBSTEP_FACTOR times the impact's substeps (then within 0.25 % and 0.07 %; twice
-# the substeps left 0.37 % and 0.13 %; the row holding the turn alone left the peak 0.54 % off at
-# 50 km/h), while the wheel can follow the path (timestep.follow_ratio below TURN_FOLLOW_RATIO): a
-# wheel in flight at the turn does not feel it, and its landing is the impact's own.
+# steeply, and a step across the turn errs with where the turn falls in it. So the record rows from
+# the turn to TURN_CONTACT_PERIODS after it take TURN_SUBSTEP_FACTOR times the impact's substeps, while
+# the wheel can follow the path (timestep.follow_ratio below TURN_FOLLOW_RATIO): a wheel in flight at
+# the turn does not feel it, and its landing is the impact's own. (The figures that chose them:
+# benchmarks/README.md, the step-phase table.)
 TURN_CONTACT_PERIODS = 0.1
 TURN_SUBSTEP_FACTOR = 3
 TURN_FOLLOW_RATIO = 2.0

@@ -132,6 +132,30 @@ def test_impact_grows_with_speed_beyond_the_loss_of_contact():
     assert all(a < b for a, b in zip(peaks, peaks[1:])), peaks
 
 
+def test_peak_force_has_its_low_speed_maximum_where_contact_is_lost_and_then_rises_on_a_stiff_track():
+    """The published curve (docs/model.md, "Impact force against speed"): on a stiff track (hard pads of
+    300 MN/m on 5 × the paper's ballast and subgrade; the rail 0.41 mm down under the static load, the
+    explorer's pad × 2.5 and foundation × 5) the 1 mm flat's peak force rises with speed while the wheel
+    follows the flat, peaks where it first leaves the rail (about 35 km/h), falls as the flights
+    lengthen and rises again at line speed."""
+    stiff = {
+        "foundation.pad_stiffness_N_m": 2.5 * 120e6,
+        "foundation.ballast_stiffness_N_m": 5 * 182e6,
+        "foundation.subgrade_stiffness_N_m": 5 * 78.4e6,
+    }
+    runs = {
+        v: simulate(_hertz("converged", **{"run.speed_kmh": v, "run.travel_m": 5.0, "flat.depth_mm": 1.0, **stiff}))
+        for v in (20, 35, 60, 130)
+    }
+    peak = {v: r.contact_force_peak_N().max() for v, r in runs.items()}
+    static = float(np.mean(runs[20].static_contact_force_N))
+    assert peak[35] > 1.1 * peak[20] and peak[35] > 1.1 * peak[60], peak
+    assert peak[130] > 1.3 * peak[60], peak
+    assert runs[20].contact_force_lowest_N().min() > 0.4 * static  # it follows the flat
+    assert runs[35].contact_force_lowest_N().min() < 0.05 * static  # it is about to fly
+    assert runs[60].contact_force_lowest_N().min() == 0.0  # it flies
+
+
 def test_hertz_approaches_the_rigid_contact_as_g_tends_to_zero():
     """On a rough rail the wheel keeps contact; a stiffer and stiffer Hertz law approaches Model 2's
     extreme dynamic forces (a flat's kinked centre path would give the rigid contact an infinite force)."""

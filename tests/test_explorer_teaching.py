@@ -82,3 +82,13 @@ def test_the_hanging_sleeper_and_mat_scenarios_set_up_what_they_explain():
     assert (mat.package, mat.versus_package) == ("ballasted", "ubm")
     assert versus_scenario(mat).foundation.has_under_ballast_mat
     assert not scenario_from_controls(mat).foundation.has_under_ballast_mat
+
+
+def test_the_stiff_track_scenario_is_the_track_of_the_low_speed_maximum():
+    """The scenario sets the stiff track on which tests/test_hertz.py finds the published maximum."""
+    named = named_scenarios()["Stiff track: the impact's low-speed maximum"]
+    f = scenario_from_controls(named.values).foundation
+    assert (f.pad_stiffness_N_m, f.ballast_stiffness_N_m, f.subgrade_stiffness_N_m) == pytest.approx(
+        (2.5 * 120e6, 5 * 182e6, 5 * 78.4e6)
+    )
+    assert (named.values.model, named.values.flat_depth_mm) == ("hertz", 1.0) and "Sweep tab" in named.explanation

@@ -3,8 +3,7 @@
 Why: every browser shares one solver thread, so one oversized request (k = 800, or a slow run
 with a large rail basis) would stall the lecture for minutes. The limit is on the model's own
 cost estimate (`vti.model.cost.estimate_cost`) summed over the models of one request, both in
-seconds of computing and in time steps × rail coordinates (the work and memory that grow with
-it). Larger runs belong to `vti run`.
+seconds of computing and in record rows × rail coordinates (the histories' memory grows with it). Larger runs belong to `vti run`.
 """
 
 from __future__ import annotations
@@ -15,7 +14,7 @@ from vti.model.cost import estimate_cost
 from .controls import ControlValues, scenarios_from_controls, versus_scenario
 
 MAX_SOLVE_SECONDS = 10.0
-MAX_STEPS_X_COORDS = 20_000_000  # time steps × rail coordinates, summed over the request's models
+MAX_STEPS_X_COORDS = 20_000_000  # record rows × rail coordinates, summed over the request's models
 
 
 def solve_refusal(values: ControlValues) -> str | None:
@@ -32,8 +31,8 @@ def solve_refusal(values: ControlValues) -> str | None:
     estimate = "; ".join(c.describe() for c in costs)
     return (
         f"this run is too large for the shared explorer: estimated {estimate} "
-        f"({work:.3g} time steps × rail coordinates); the limit is {MAX_SOLVE_SECONDS:g} s of computing "
-        f"and {MAX_STEPS_X_COORDS:.3g} steps × coordinates. Use a smaller k or a higher speed, or `vti run`."
+        f"({work:.3g} record rows × rail coordinates); the limit is {MAX_SOLVE_SECONDS:g} s of computing "
+        f"and {MAX_STEPS_X_COORDS:.3g} rows × coordinates. Use a smaller k or a higher speed, or `vti run`."
     )
 
 

@@ -26,6 +26,7 @@ from .timestep import FLAT_PASSAGE, coarse_time_scales, contact_period_s, resolv
 # benchmarks/README.md), so that it is an upper bound: at 100 km/h and below it states up to twice
 # the distance. Stated only where k resolves the sleeper spacing, as the fit does.
 RIGID_EDGE_ERROR_PER_JUMP = 1.05e-3
+ACCURACY_TARGET = 0.005  # of the static wheel load: the peak and the minimum contact force (docs/model.md)
 
 
 def _worst_period_error(scales: dict, dt_s: float) -> tuple[float, str | None]:
@@ -64,8 +65,23 @@ def a_priori_error(result) -> dict:
             out["relative"], out["time_scale"] = error, scale
     edges = _rigid_edge_error(scenario)
     if edges is not None:
-        out["rigid_edges"] = {"relative": edges, "what": "Model 2's force at the flat's edges against the rail's k"}
+        out["rigid_edges"] = {
+            "relative": edges,
+            "what": "Model 2's force at the flat's edges against the rail's k",
+            "target_relative": ACCURACY_TARGET,
+            "n_harmonics_for_target": rigid_edge_k_for(scenario, ACCURACY_TARGET),
+        }
     return out
+
+
+def rigid_edge_k_for(scenario: Scenario, relative: float) -> int:
+    """The smallest k at which the `rigid_edges` estimate is at most `relative` (the rail's own k if it
+    already is): the estimate falls as 1/k², so k·√(estimate/relative)."""
+    k = scenario.rail.n_harmonics
+    edges = _rigid_edge_error(scenario)
+    if edges is None or edges <= relative:
+        return k
+    return math.ceil(k * math.sqrt(edges / relative))
 
 
 def _rigid_edge_error(scenario: Scenario) -> float | None:

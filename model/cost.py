@@ -30,24 +30,33 @@ SECONDS_PER_RECORD_FLOAT = 2e-9  # a record row's writes and a long step's inter
 
 @dataclass(frozen=True)
 class RunCost:
-    """The estimated cost of one run: steps, bytes of histories kept, seconds of one core."""
+    """The estimated cost of one run: record rows and the time steps taken over them, bytes of
+    histories kept, seconds of one core."""
 
-    n_steps: int
+    n_steps: int  # record rows (of dt_s), what the histories keep
     dt_s: float
     n_rail_coords: int
     n_sleepers: int
     history_bytes: int
     seconds: float
+    steps_taken: int | None = None  # Newmark steps, long steps and substeps counted (None: one per row)
 
     @property
     def history_gib(self) -> float:
         return self.history_bytes / 2**30
 
+    @property
+    def time_steps(self) -> int:
+        """The Newmark steps the run takes: what its computing grows with."""
+        return self.n_steps if self.steps_taken is None else self.steps_taken
+
     def describe(self) -> str:
-        return (
-            f"{self.n_steps} time steps of {self.dt_s * 1e3:.3g} ms, about {self.seconds:.1f} s of computing "
-            f"and {self.history_bytes / 2**20:.0f} MB of results"
-        )
+        step = f"{self.dt_s * 1e3:.3g} ms"
+        if self.time_steps == self.n_steps:
+            steps = f"{self.n_steps} time steps of {step}"
+        else:
+            steps = f"{self.time_steps} time steps over {self.n_steps} record rows of {step}"
+        return f"{steps}, about {self.seconds:.1f} s of computing and {self.history_bytes / 2**20:.0f} MB of results"
 
 
 def estimate_cost(scenario: Scenario) -> RunCost:
@@ -75,4 +84,5 @@ def estimate_cost(scenario: Scenario) -> RunCost:
         n_sleepers=n_sleepers,
         history_bytes=int(history),
         seconds=steps * per_step_s + (n_steps + 1) * per_step_floats * SECONDS_PER_RECORD_FLOAT,
+        steps_taken=steps,
     )

@@ -12,8 +12,9 @@ from cached_runs import cached_run
 from vti.budget import LARGE_RUN_BYTES, check_budget
 from vti.cli import main
 from vti.compare_command import dynamic_metrics
+from vti.model import preset, simulate
 from vti.model.compare import Comparison, compare_results
-from vti.model.cost import RunCost
+from vti.model.cost import RunCost, estimate_cost
 from vti.model.errors import ParameterError
 from vti.output import run_text, scenario_line
 from vti.progress import ProgressBar, wants_progress
@@ -183,3 +184,17 @@ def test_run_with_progress_hands_a_callback_to_the_solver(capsys, monkeypatch):
     monkeypatch.setattr("vti.cli.simulate", fake_simulate)
     assert main(["run", "--preset", "paper", "--travel-m", "2", "--progress", "--json"]) == 0
     assert isinstance(seen[0], ProgressBar) and "10/10 steps" in capsys.readouterr().err
+
+
+def test_the_cost_counts_the_time_steps_a_run_takes_and_max_steps_caps_those():
+    """With substeps over the impacts and long steps elsewhere a run takes other than one step per
+    record row: the estimate counts the steps the run takes (its `time_steps_taken`), and --max-steps
+    refuses on those."""
+    scenario = preset("converged", {"run.model": "hertz", "run.travel_m": 5.0})
+    cost = estimate_cost(scenario)
+    taken = simulate(scenario).summary()["time_steps_taken"]
+    assert cost.time_steps == taken and taken > 1.2 * cost.n_steps
+    assert f"{taken} time steps over {cost.n_steps} record rows" in cost.describe()
+    check_budget(cost, "", yes=False, max_steps=taken)
+    with pytest.raises(ParameterError, match=f"--max-steps = {cost.n_steps} is invalid: expected at least the {taken}"):
+        check_budget(cost, "", yes=False, max_steps=cost.n_steps)

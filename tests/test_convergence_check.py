@@ -78,3 +78,21 @@ def test_rigid_edge_estimate_bounds_the_minimum_moving_with_k(speed_kmh):
     moved = abs(fine.contact_force_lowest_N().min() - coarse.contact_force_lowest_N().min()) / static
     estimate = coarse.summary()["estimated_error"]["rigid_edges"]["relative"]
     assert moved > 0.005 and moved < estimate < 2.5 * moved
+
+
+def test_the_rigid_edge_estimate_names_the_least_k_that_meets_the_target(capsys):
+    """Model 2 at 200 km/h: the k the estimate names is the least at which it is within 0.5 % of the
+    static load (it falls as 1/k²), and the run's text says so beside the figure."""
+    from vti.model.convergence import ACCURACY_TARGET, rigid_edge_k_for
+
+    s = preset("converged", {"run.model": 2, "run.speed_kmh": 200.0, "run.travel_m": 0.5})
+    edges = simulate(s).summary()["estimated_error"]["rigid_edges"]
+    needed = edges["n_harmonics_for_target"]
+    assert edges["target_relative"] == ACCURACY_TARGET and edges["relative"] > ACCURACY_TARGET
+    assert needed > 1000
+    assert rigid_edge_k_for(s.with_overrides({"rail.n_harmonics": needed}), ACCURACY_TARGET) == needed
+    assert rigid_edge_k_for(s.with_overrides({"rail.n_harmonics": needed - 1}), ACCURACY_TARGET) == needed
+    slow = preset("converged", {"run.model": 2, "run.speed_kmh": 36.0})
+    assert rigid_edge_k_for(slow, ACCURACY_TARGET) == slow.rail.n_harmonics  # already within
+    assert main(["run", "--model", "2", "--speed-kmh", "200", "--travel-m", "0.5"]) == 0
+    assert f"(k ≥ {needed} for 0.5 %)" in capsys.readouterr().out

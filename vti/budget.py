@@ -38,6 +38,7 @@ def estimate(scenarios: Sequence[Scenario]) -> RunCost:
     first = costs[0]
     return RunCost(
         n_steps=sum(c.n_steps for c in costs),
+        steps_taken=sum(c.time_steps for c in costs),
         dt_s=min(c.dt_s for c in costs),
         n_rail_coords=first.n_rail_coords,
         n_sleepers=first.n_sleepers,
@@ -49,9 +50,9 @@ def estimate(scenarios: Sequence[Scenario]) -> RunCost:
 def check_budget(cost: RunCost, cause: str, yes: bool, max_steps: int | None, ask=None) -> None:
     """Refuse a run over `max_steps`, or over a minute or a gigabyte without `yes` (or a 'y' from `ask`)."""
     why = f"; {cause}" if cause else ""
-    if max_steps is not None and cost.n_steps > max_steps:
+    if max_steps is not None and cost.time_steps > max_steps:
         raise ParameterError(
-            f"--max-steps = {max_steps} is invalid: expected at least the {cost.n_steps} time steps this run needs "
+            f"--max-steps = {max_steps} is invalid: expected at least the {cost.time_steps} time steps this run takes "
             f"({cost.describe()}{why})"
         )
     if yes or (cost.seconds <= LONG_RUN_S and cost.history_bytes <= LARGE_RUN_BYTES):

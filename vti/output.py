@@ -109,7 +109,9 @@ def run_text(summary: dict, scenario: Scenario) -> str:
         edges = error.get("rigid_edges")
         extremes += (
             f"\n\nestimated error (a priori, {error['time_scale']}): {100 * error['relative']:.2g} % of its period;"
-            + (f" Model 2 at the flat's edges, from the rail's k: {100 * edges['relative']:.2g} % of the static load;"
+            + (f" Model 2 at the flat's edges, from the rail's k: {100 * edges['relative']:.2g} % of the static load"
+               + (f" (k ≥ {edges['n_harmonics_for_target']} for {100 * edges['target_relative']:.2g} %)"
+                  if edges["relative"] > edges["target_relative"] else "") + ";"
                if edges else "")
             + " --check-convergence measures it"
         )  # fmt: skip

@@ -142,10 +142,10 @@ def _march(
             last, status = advance_steps(done, stop, segment.stride, segment.substeps, stepper.rail,
                                          stepper.foundation, stepper.vehicle, stepper.contact, stepper.supports,
                                          excitation, state, record, BLOWUP_RAIL_M)  # fmt: skip
-            if progress is not None:
-                progress(last, n_steps)
             if status != OK:
                 return last, status
+            if progress is not None:
+                progress(last, n_steps)
             done = stop
     return n_steps, OK
 
@@ -184,11 +184,15 @@ def integrate(
     refine: int = 1,
     long_steps: bool = True,
     impact_periods: float | None = None,
+    rows_so_far=None,
 ) -> Result:
     """March the scenario from its static start (or from `state0` = (u, v, a), full coordinates).
 
     `progress(steps_done, n_steps)`, if given, is called from this thread as the run advances, about
     `progress_reports` times and at each stage of the set-up (an exception it raises ends the run).
+    `rows_so_far(result)`, if given, is called at each of those reports with the Result over the rows
+    done so far (views of rows that no longer change; a run redone, see below, reports again from its
+    start).
     `rail_route` forces the rail's route (sleeper_space.py; the tests take both); `refine` divides
     every automatic step, fine, long and impact, by that factor (convergence.check_convergence);
     `long_steps=False` keeps the automatic fine and impact steps but takes no long ones (with `dt_s`
@@ -288,7 +292,45 @@ def integrate(
         r=np.ascontiguousarray(r_e), rd=np.ascontiguousarray(rd_e), rdd=np.ascontiguousarray(rdd_e),
         restart=np.ascontiguousarray(restart_e),
     )  # fmt: skip
-    last, status = _march(steppers, plan, system, excitation, state, record, n_steps, progress, progress_reports)
+
+    def result_until(stop: int, info: dict) -> Result:
+        """The Result over record rows [0, stop)."""
+        vehicle = np.empty((stop, 10))
+        vehicle[:, : rows.stop] = record.s[:stop]
+        if law.rigid:
+            vehicle[:, 6:] = record.under[:stop] + r[:stop]
+        return Result(
+            scenario=scenario,
+            t_s=t[:stop],
+            x_wheels_m=x_w[:stop],
+            contact_force_N=record.mu[:stop],
+            contact_force_step_max_N=record.mu_max[:stop],
+            contact_force_step_min_N=record.mu_min[:stop],
+            rail_under_wheels_m=record.under[:stop],
+            vehicle=vehicle,
+            rail_coords=record.z[:stop],
+            sleeper_m=record.f[:stop, :n_sl],
+            ballast_m=record.f[:stop, n_sl : 2 * n_sl],
+            subgrade_force_N=record.f[:stop, 2 * n_sl :],
+            x_sleepers_m=system.x_sleepers_m,
+            irregularity_m=r[:stop],
+            static_contact_force_N=np.asarray(static_force),
+            hanging_support_force_N=record.support[:stop],
+            dt_s=dt,
+            steps=stop - 1,
+            wall_time_s=time.perf_counter() - wall0,
+            info=info,
+        )
+
+    reporting = progress
+    if rows_so_far is not None:
+
+        def reporting(done: int, total: int) -> None:
+            if progress is not None:
+                progress(done, total)
+            rows_so_far(result_until(done + 1, {}))
+
+    last, status = _march(steppers, plan, system, excitation, state, record, n_steps, reporting, progress_reports)
     steps_taken = planned.steps
     long_dt = max(seg.step_rows for seg in plan) * dt
 
@@ -313,7 +355,8 @@ def integrate(
                                                      else math.inf)  # fmt: skip
         return integrate(scenario, system, dt_s=dt_s, state0=state0, progress=progress,
                          progress_reports=progress_reports, rail_route=rail_route, refine=refine,
-                         long_steps=long_steps and not on_long, impact_periods=wider)  # fmt: skip
+                         long_steps=long_steps and not on_long, impact_periods=wider,
+                         rows_so_far=rows_so_far)  # fmt: skip
     if status == NO_CONTACT_CONVERGENCE:
         raise DivergenceError(
             f"the integration diverged at t = {t[last + 1]:.4g} s (step {last + 1} of {n_steps}, {steps_said}): "
@@ -325,31 +368,9 @@ def integrate(
             f"the integration diverged at t = {t[last]:.4g} s (step {last} of {n_steps}, {steps_said}): "
             f"a displacement became non-finite or exceeded {BLOWUP_RAIL_M} m. Try a smaller run.dt_s."
         )
-    vehicle = np.empty((n_steps + 1, 10))
-    vehicle[:, : rows.stop] = record.s
-    if law.rigid:
-        vehicle[:, 6:] = record.under + r
-    return Result(
-        scenario=scenario,
-        t_s=t,
-        x_wheels_m=x_w,
-        contact_force_N=record.mu,
-        contact_force_step_max_N=record.mu_max,
-        contact_force_step_min_N=record.mu_min,
-        rail_under_wheels_m=record.under,
-        vehicle=vehicle,
-        rail_coords=record.z,
-        sleeper_m=record.f[:, :n_sl],
-        ballast_m=record.f[:, n_sl : 2 * n_sl],
-        subgrade_force_N=record.f[:, 2 * n_sl :],
-        x_sleepers_m=system.x_sleepers_m,
-        irregularity_m=r,
-        static_contact_force_N=np.asarray(static_force),
-        hanging_support_force_N=record.support,
-        dt_s=dt,
-        steps=n_steps,
-        wall_time_s=time.perf_counter() - wall0,
-        info={}
+    return result_until(
+        n_steps + 1,
+        {}
         if len(steppers) == 1 and per_row == 1
         else {
             "time_steps_taken": steps_taken,
@@ -361,6 +382,7 @@ def integrate(
     )
 
 
-def simulate(scenario: Scenario, progress=None, progress_reports: int = PROGRESS_CHUNKS) -> Result:
-    """Run `scenario` from its static equilibrium at x0 and return its Result (`progress`: see `integrate`)."""
-    return integrate(scenario, progress=progress, progress_reports=progress_reports)
+def simulate(scenario: Scenario, progress=None, progress_reports: int = PROGRESS_CHUNKS, rows_so_far=None) -> Result:
+    """Run `scenario` from its static equilibrium at x0 and return its Result (`progress`, `rows_so_far`:
+    see `integrate`)."""
+    return integrate(scenario, progress=progress, progress_reports=progress_reports, rows_so_far=rows_so_far)

@@ -252,3 +252,20 @@ def test_the_excitation_is_evaluated_wherever_the_loop_reads_it():
             read.update((step - seg.stride) * per_row + sub * e_step for sub in range(1, seg.substeps + 1))
     rows = set(range(0, 16 * per_row + 1, per_row))
     assert set(plan.landings(16).tolist()) == read | rows
+
+
+def test_the_rows_reported_so_far_are_the_finished_runs_rows():
+    """`rows_so_far` hands out, at each progress report, the Result over the rows done: each is the
+    start of the finished run, row for row (they are views of rows that no longer change), and the
+    last covers it all."""
+    scenario = preset("converged", {"run.model": "hertz", "run.travel_m": 5.0})
+    seen = []
+    whole = simulate(scenario, progress_reports=8, rows_so_far=lambda part: seen.append(part))
+    assert len(seen) >= 8 and all(a.steps < b.steps for a, b in zip(seen, seen[1:]))
+    assert seen[-1].steps == whole.steps
+    for part in seen:
+        stop = part.steps + 1
+        np.testing.assert_array_equal(part.t_s, whole.t_s[:stop])
+        np.testing.assert_array_equal(part.contact_force_step_max_N, whole.contact_force_step_max_N[:stop])
+        np.testing.assert_array_equal(part.rail_coords, whole.rail_coords[:stop])
+        np.testing.assert_array_equal(part.vehicle, whole.vehicle[:stop])

@@ -162,9 +162,13 @@ def test_a_solve_over_the_cost_limit_is_refused_with_its_estimate(app, client):
     client.set_value(k._impl.uuid, 400)  # in range, and affordable at the current speed
     assert wait_for(lambda: app.solved.values.n_harmonics == 400 and app.runner.wait_idle(0.1), 3 * WAIT_S)
     assert app.runner.generation > generation
-    note = refuse(app, client, speed, {"value": 5.0})  # k = 400 at 5 km/h: 30881 steps of an 802-coordinate rail
+    note = refuse(app, client, speed, {"value": 5.0})  # k = 400 at 5 km/h: 30881 record rows of an 802-coordinate rail
     body = note["props"]["body"]
-    assert "too large" in body and "33482 time steps over 30881 record rows" in body and f"limit is {MAX_SOLVE_SECONDS:g} s" in body
+    assert (
+        "too large" in body
+        and "33482 time steps over 30881 record rows" in body
+        and f"limit is {MAX_SOLVE_SECONDS:g} s" in body
+    )
     client.set_value(k._impl.uuid, 150)
     assert wait_for(lambda: app.solved.values.n_harmonics == 150 and app.runner.wait_idle(0.1), WAIT_S)
 

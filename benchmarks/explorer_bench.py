@@ -3,12 +3,14 @@
 Measures
 1. slider change → new result playing: a control is changed on the server (as a browser
    change would arrive) and the clock stops when the playback thread has drawn the first
-   frame of the new result (target <= 1 s on the converged default, debounce included);
+   frame of the new result (target <= 1 s on the converged default, debounce included): of its
+   first part where the pass is long (explorer/preview.py); the whole pass is solved later (the
+   solve row covers preview and whole pass; "whole pass solved" is when it is published);
 2. server-side work per animation frame while playing (target <= 5 ms at 30 fps);
 3. launch → first frame in the browser: `python -m vti explore` is started as a subprocess and
    headless Chromium waits until the solved scene and its summary are on the page.
 
-Run: python benchmarks/explorer_bench.py [--repeats 5] [--no-browser]
+Run: python benchmarks/explorer_bench.py [--repeats 5] [--no-browser] [--no-preview]
 """
 
 from __future__ import annotations
@@ -68,7 +70,7 @@ def bench_in_process(repeats: int, with_browser: bool) -> dict:
     frame_ms = list(app.scene.frame_ms)
     fps = len(frame_ms) / 5.0
     # 1. slider change → first frame of the new result
-    change_s, solve_s = [], []
+    change_s, solve_s, whole_s = [], [], []
     for k in range(repeats):
         before = app.playback.prepared
         app.panel.gui_speed.value = 40.0 if k % 2 == 0 else 36.0
@@ -81,6 +83,7 @@ def bench_in_process(repeats: int, with_browser: bool) -> dict:
         assert wait_until(lambda: app.playback.frames_drawn > frames, timeout=5)
         change_s.append(time.perf_counter() - t0)
         app.runner.wait_idle(30)
+        whole_s.append(time.perf_counter() - t0)
         solve_s.append(app.runner.last_status.seconds)
         time.sleep(0.5)
     if browser is not None:
@@ -88,7 +91,7 @@ def bench_in_process(repeats: int, with_browser: bool) -> dict:
         ctx.stop()
     app.stop()
     server.stop()
-    return {"change_s": change_s, "solve_s": solve_s, "frame_ms": frame_ms, "fps": fps}
+    return {"change_s": change_s, "solve_s": solve_s, "whole_s": whole_s, "frame_ms": frame_ms, "fps": fps}
 
 
 def bench_launch(repeats: int) -> list[float]:
@@ -132,13 +135,23 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--no-browser", action="store_true", help="skip Chromium (in-process numbers only)")
+    parser.add_argument(
+        "--no-preview", action="store_true", help="solve every change whole before playing it (the A/B of preview.py)"
+    )
     args = parser.parse_args()
+    if args.no_preview:
+        from vti.explorer import preview
+
+        preview.PREVIEW_ABOVE_S = float("inf")
     numbers = bench_in_process(args.repeats, not args.no_browser)
-    launch = [] if args.no_browser else bench_launch(max(1, args.repeats // 2))
+    launch = (
+        [] if args.no_browser or args.no_preview else bench_launch(max(1, args.repeats // 2))
+    )  # a subprocess: previews
     med = statistics.median
     rows = [
         ("slider change → new result playing [s]", med(numbers["change_s"]), "<= 1.0"),
-        ("  of which solve (simulate + prepare) [s]", med(numbers["solve_s"]), ""),
+        ("  the solve: preview and whole pass (simulate + prepare) [s]", med(numbers["solve_s"]), ""),
+        ("slider change → whole pass solved [s]", med(numbers["whole_s"]), ""),
         ("server work per frame [ms]", med(numbers["frame_ms"]), "<= 5"),
         ("server work per frame, 95th pct [ms]", sorted(numbers["frame_ms"])[int(0.95 * len(numbers["frame_ms"]))], ""),
         ("frames drawn per second", numbers["fps"], "30"),

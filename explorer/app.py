@@ -36,7 +36,7 @@ from .about import ABOUT_MARKDOWN, BASIS_MARKDOWN
 from .cameras import PRESETS, CameraDirector, camera_pose
 from .client_values import ClientValueGate
 from .controls import ControlPanel, ControlValues, scenario_from_controls, scenarios_from_controls, versus_scenario
-from .cost_limit import check_solve, solve_refusal
+from .cost_limit import check_solve, request_costs, solve_refusal
 from .exports import caption_lines, csv_bytes, gif_bytes, npz_bytes, png_bytes, replay_html
 from .frames import GhostRail
 from .ghost import ghost_copy, ghost_label
@@ -45,6 +45,7 @@ from .legend import track_legend_image
 from .live_charts import add_force_uplot, status_line
 from .playback import Playback
 from .presenter import PresenterControl, solving_line
+from .preview import PREVIEW_REPORTS, FirstPart, previews
 from .runner import LatestRunner, Status
 from .scenarios import named_scenarios
 from .scene import PreparedResult, TrackScene
@@ -67,6 +68,7 @@ class Solved:
     seconds: float
     versus: object = None  # the first model on the comparison package (Result), or None
     previous: PreviousRun | None = None  # the run shown while this one was solved: its ghost
+    previewed: bool = False  # its first part played while the rest was solved (`preview`)
 
 
 @dataclass(frozen=True)
@@ -98,6 +100,7 @@ class ExplorerApp:
         server.on_client_connect(lambda client: ClientValueGate(client.gui))
         self._lock = threading.Lock()
         self._solved: Solved | None = None
+        self._preview: PreparedResult | None = None  # a first part playing in place of `_solved` (`preview`)
         self._chart_lock = threading.Lock()  # the force and rail-shape charts are written from three threads
         self._static_cache: dict = {}
         self._basis_key = None
@@ -222,32 +225,51 @@ class ExplorerApp:
             self.gui_scenario.value = OWN_SETTINGS
 
     # ------------------------------------------------------------------ solving (worker thread)
-    def _simulate(self, scenario):
+    def _simulate(self, scenario, rows_so_far=None):
         """One run of a solve, stopped at its next progress report once a newer change has arrived (a
-        few reports only: each is a return from the compiled loop, which must then win the GIL back)."""
-        return simulate(scenario, progress=lambda done, total: self.runner.stop_if_superseded(), progress_reports=10)
+        few reports only: each is a return from the compiled loop, which must then win the GIL back).
+        `rows_so_far`: see `preview`."""
+        reports = 10 if rows_so_far is None else PREVIEW_REPORTS
+        return simulate(scenario, progress=lambda done, total: self.runner.stop_if_superseded(),
+                        progress_reports=reports, rows_so_far=rows_so_far)  # fmt: skip
 
     def _solve(self, values: ControlValues) -> Solved:
         check_solve(values)  # also covers changes made on the server (a preset's k)
         start = time.perf_counter()
-        results = {label: self._simulate(s) for label, s in scenarios_from_controls(values).items()}
-        versus = versus_scenario(values)
-        versus_result = self._simulate(versus) if versus is not None else None
-        label = self.gui_animate.value if self.gui_animate.value in results else next(iter(results))
-        prepared = PreparedResult.build(results[label], label, self.scene.mesh)
+        scenarios = scenarios_from_controls(values)
+        label = self.gui_animate.value if self.gui_animate.value in scenarios else next(iter(scenarios))
         shown = self.solved  # the run on screen now becomes this one's ghost, in the charts and the scene
         previous = None
         if shown is not None:
             previous = PreviousRun(shown.values, shown.prepared.label, ghost_copy(shown.prepared.result))
-        if previous is not None:
-            prepared.ghost = GhostRail.build(previous.result, self.scene.mesh)
-        return Solved(values, results, prepared, time.perf_counter() - start, versus_result, previous)
+        ghost = GhostRail.build(previous.result, self.scene.mesh) if previous is not None else None
+        first_part = FirstPart(lambda rows: self._play_first_part(values, rows, label, ghost))
+        long_request = previews(sum(c.seconds for c in request_costs(values)))
+        results = {}
+        for name, s in scenarios.items():
+            results[name] = self._simulate(s, first_part if name == label and long_request else None)
+        versus = versus_scenario(values)
+        versus_result = self._simulate(versus) if versus is not None else None
+        prepared = PreparedResult.build(results[label], label, self.scene.mesh)
+        prepared.ghost = ghost
+        return Solved(values, results, prepared, time.perf_counter() - start, versus_result, previous, first_part.shown)
+
+    def _play_first_part(self, values: ControlValues, rows, label: str, ghost) -> None:
+        """Play the rows of the pass solved so far while the solver goes on (solve worker; `preview`)."""
+        prepared = PreparedResult.build(rows, label, self.scene.mesh)
+        prepared.ghost = ghost
+        self.runner.stop_if_superseded()
+        with self._lock:
+            self._preview = prepared
+            self.playback.set_result(prepared, partial=True)
+        self.playback.hold(False)
+        self.gui_state.content = solving_line(values) + f" Playing its first {rows.t_s[-1]:.2g} s meanwhile."
 
     def _publish(self, values: ControlValues, solved: Solved) -> None:
         """Hand the result to playback first (it plays at the next frame), then refresh the charts."""
         with self._lock:  # playback and `_solved` change together (see `_show_animated`)
-            self.playback.set_result(solved.prepared)
-            self._solved = solved
+            self.playback.set_result(solved.prepared, keep_time=solved.previewed)  # on from the preview's time
+            self._solved, self._preview = solved, None
             self._static_cache.clear()
         self.playback.hold(False)  # the new result plays now, while the charts below are rebuilt
         self.gui_animate.visible = len(solved.results) > 1
@@ -362,7 +384,10 @@ class ExplorerApp:
         elif status.state == "error":
             self.gui_stale.visible = False
             self._start_sweep()  # the last good result's sweep again (its points are cached)
-            solved = self.solved
+            with self._lock:
+                solved, preview, self._preview = self._solved, self._preview, None
+                if preview is not None and solved is not None:  # the failed request's preview goes
+                    self.playback.set_result(solved.prepared)
             if solved is not None:  # the shown result is the last good one again, not "being replaced"
                 self.gui_summary_line.content = status_line(solved.results)
             self.gui_state.content = (

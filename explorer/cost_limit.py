@@ -17,11 +17,16 @@ MAX_SOLVE_SECONDS = 10.0
 MAX_STEPS_X_COORDS = 20_000_000  # record rows × rail coordinates, summed over the request's models
 
 
+def request_costs(values: ControlValues) -> list:
+    """The cost estimate of every run a request solves, the comparison package's included."""
+    solves = [*scenarios_from_controls(values).values(), versus_scenario(values)]
+    return [estimate_cost(s) for s in solves if s is not None]
+
+
 def solve_refusal(values: ControlValues) -> str | None:
     """Why the explorer will not solve `values` (an invalid parameter, or over the limit), else None."""
     try:
-        solves = [*scenarios_from_controls(values).values(), versus_scenario(values)]
-        costs = [estimate_cost(s) for s in solves if s is not None]  # with the comparison package's run
+        costs = request_costs(values)
     except ParameterError as error:
         return str(error)
     seconds = sum(c.seconds for c in costs)

@@ -21,6 +21,9 @@ from .live_charts import ForceTrace, add_force_uplot, now_markdown
 from .scene import PreparedResult, TrackScene
 
 FPS = 30.0
+# while a pass's first part plays and the rest is solved (explorer/preview.py): fewer frames, so that
+# a browser rendering in software on the same cores leaves the solver more of them
+PARTIAL_FPS = 6.0
 PANEL_UPDATE_S = 0.1  # scrubber and numbers: 10 Hz
 CHART_UPDATE_S = 0.4  # the live chart's cursor (a whole data set each time): 2.5 Hz, to keep the stream light
 
@@ -84,6 +87,8 @@ class Playback:
         self._prepared: PreparedResult | None = None
         self._pending: PreparedResult | None = None
         self._pending_keeps_time = False
+        self._pending_partial = False
+        self._partial = False  # the result playing is the first part of a pass still being solved
         self._held = False
         self._exporting = False
         self._strip = False
@@ -102,10 +107,12 @@ class Playback:
         self._thread.start()
 
     # ------------------------------------------------------------------ public API (any thread)
-    def set_result(self, prepared: PreparedResult, keep_time: bool = False) -> None:
-        """Show a new result at the next frame: from its start, or (`keep_time`) at the current time."""
+    def set_result(self, prepared: PreparedResult, keep_time: bool = False, partial: bool = False) -> None:
+        """Show a new result at the next frame: from its start, or (`keep_time`) at the current time.
+        A `partial` one (a pass's first part, explorer/preview.py) waits at its end for the rest
+        instead of looping or stopping."""
         with self._lock:
-            self._pending, self._pending_keeps_time = prepared, keep_time
+            self._pending, self._pending_keeps_time, self._pending_partial = prepared, keep_time, partial
 
     @property
     def prepared(self) -> PreparedResult | None:
@@ -250,8 +257,10 @@ class Playback:
         return int(np.clip(np.searchsorted(t, self._t_anim), 0, len(t) - 1))
 
     def _loop_forever(self) -> None:
-        period, next_tick = 1.0 / FPS, time.monotonic()
+        next_tick = time.monotonic()
         while not self._stopped.is_set():
+            with self._lock:
+                period = 1.0 / (PARTIAL_FPS if self._partial else FPS)
             try:
                 self._tick(period)
             except Exception:  # noqa: BLE001 - a bad frame must not stop the animation thread
@@ -272,6 +281,7 @@ class Playback:
                 t_new_end = float(new.result.t_s[-1])
                 t_start = min(self._t_anim, t_new_end) if self._pending_keeps_time else 0.0
                 self._prepared, self._t_anim, self._dirty = new, t_start, True
+                self._partial = self._pending_partial
             prepared = self._prepared
             if prepared is None or self._exporting or (self._held and new is None):
                 return
@@ -280,7 +290,9 @@ class Playback:
             if self._playing:
                 self._t_anim += period * self._speed
                 if self._t_anim > t_end:
-                    if self._loop:
+                    if self._partial:  # the rest of the pass is being solved: wait at the end for it
+                        self._t_anim = t_end
+                    elif self._loop:
                         self._t_anim = 0.0
                     else:
                         self._t_anim, self._playing, finished = t_end, False, True
@@ -315,8 +327,11 @@ class Playback:
         start = time.perf_counter()
         # decided here, not when the frame was made: a frame replaced before it was sent must not
         # take the panel's turn with it (the panel would then lag behind the picture)
+        with self._lock:
+            partial = self._partial
         slow = everything or start - self._panel_sent_at >= PANEL_UPDATE_S
-        chart = everything or start - self._chart_sent_at >= CHART_UPDATE_S
+        # a pass's first part moves the live chart's cursor only when it arrives and when it ends
+        chart = everything or (not partial and start - self._chart_sent_at >= CHART_UPDATE_S)
         self._panel_sent_at = start if slow else self._panel_sent_at
         self._chart_sent_at = start if chart else self._chart_sent_at
         with self.server.atomic():

@@ -3,7 +3,8 @@
 Why: every browser shares one solver thread, so one oversized request (k = 800, or a slow run
 with a large rail basis) would stall the lecture for minutes. The limit is on the model's own
 cost estimate (`vti.model.cost.estimate_cost`) summed over the models of one request, both in
-seconds of computing and in record rows × rail coordinates (the histories' memory grows with it). Larger runs belong to `vti run`.
+seconds of computing and in record rows × rail coordinates (the histories' memory grows with it).
+Larger runs belong to `vti run`.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ from vti.model.cost import estimate_cost
 from .controls import ControlValues, scenarios_from_controls, versus_scenario
 
 MAX_SOLVE_SECONDS = 10.0
-MAX_STEPS_X_COORDS = 20_000_000  # record rows × rail coordinates, summed over the request's models
+MAX_ROWS_X_COORDS = 20_000_000  # record rows × rail coordinates, summed over the request's models
 
 
 def request_costs(values: ControlValues) -> list:
@@ -30,14 +31,14 @@ def solve_refusal(values: ControlValues) -> str | None:
     except ParameterError as error:
         return str(error)
     seconds = sum(c.seconds for c in costs)
-    work = sum(c.n_steps * c.n_rail_coords for c in costs)
-    if seconds <= MAX_SOLVE_SECONDS and work <= MAX_STEPS_X_COORDS:
+    work = sum(c.n_steps * c.n_rail_coords for c in costs)  # record rows
+    if seconds <= MAX_SOLVE_SECONDS and work <= MAX_ROWS_X_COORDS:
         return None
     estimate = "; ".join(c.describe() for c in costs)
     return (
         f"this run is too large for the shared explorer: estimated {estimate} "
         f"({work:.3g} record rows × rail coordinates); the limit is {MAX_SOLVE_SECONDS:g} s of computing "
-        f"and {MAX_STEPS_X_COORDS:.3g} rows × coordinates. Use a smaller k or a higher speed, or `vti run`."
+        f"and {MAX_ROWS_X_COORDS:.3g} rows × coordinates. Use a smaller k or a higher speed, or `vti run`."
     )
 
 

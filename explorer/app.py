@@ -36,7 +36,7 @@ from .about import ABOUT_MARKDOWN, BASIS_MARKDOWN
 from .cameras import PRESETS, CameraDirector, camera_pose
 from .client_values import ClientValueGate
 from .controls import ControlPanel, ControlValues, scenario_from_controls, scenarios_from_controls, versus_scenario
-from .cost_limit import check_solve, request_costs, solve_refusal
+from .cost_limit import check_solve, solve_refusal
 from .exports import caption_lines, csv_bytes, gif_bytes, npz_bytes, png_bytes, replay_html
 from .frames import GhostRail
 from .ghost import ghost_copy, ghost_label
@@ -234,7 +234,7 @@ class ExplorerApp:
                         progress_reports=reports, rows_so_far=rows_so_far)  # fmt: skip
 
     def _solve(self, values: ControlValues) -> Solved:
-        check_solve(values)  # also covers changes made on the server (a preset's k)
+        costs = check_solve(values)  # also covers changes made on the server (a preset's k)
         start = time.perf_counter()
         scenarios = scenarios_from_controls(values)
         label = self.gui_animate.value if self.gui_animate.value in scenarios else next(iter(scenarios))
@@ -244,7 +244,7 @@ class ExplorerApp:
             previous = PreviousRun(shown.values, shown.prepared.label, ghost_copy(shown.prepared.result))
         ghost = GhostRail.build(previous.result, self.scene.mesh) if previous is not None else None
         first_part = FirstPart(lambda rows: self._play_first_part(values, rows, label, ghost))
-        long_request = previews(sum(c.seconds for c in request_costs(values)))
+        long_request = previews(sum(c.seconds for c in costs))
         results = {}
         for name, s in scenarios.items():
             results[name] = self._simulate(s, first_part if name == label and long_request else None)

@@ -27,9 +27,13 @@ def request_costs(values: ControlValues) -> list:
 def solve_refusal(values: ControlValues) -> str | None:
     """Why the explorer will not solve `values` (an invalid parameter, or over the limit), else None."""
     try:
-        costs = request_costs(values)
+        return _over_limit(request_costs(values))
     except ParameterError as error:
         return str(error)
+
+
+def _over_limit(costs: list) -> str | None:
+    """Why runs of these costs are too large for the shared explorer, else None."""
     seconds = sum(c.seconds for c in costs)
     work = sum(c.n_steps * c.n_rail_coords for c in costs)  # record rows
     if seconds <= MAX_SOLVE_SECONDS and work <= MAX_ROWS_X_COORDS:
@@ -42,8 +46,11 @@ def solve_refusal(values: ControlValues) -> str | None:
     )
 
 
-def check_solve(values: ControlValues) -> None:
-    """Raise `ParameterError` if the explorer must not solve `values`."""
-    reason = solve_refusal(values)
+def check_solve(values: ControlValues) -> list:
+    """The cost estimates of the request's runs (`request_costs`); raises `ParameterError` if the
+    explorer must not solve `values`."""
+    costs = request_costs(values)
+    reason = _over_limit(costs)
     if reason is not None:
         raise ParameterError(reason)
+    return costs

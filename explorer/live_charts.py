@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from vti.model.convergence import accuracy_limits, accuracy_sentence
+
 WHEEL_COLORS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728")
 
 
@@ -80,12 +82,17 @@ def uplot_series():
 
 
 def status_line(label_results: dict) -> str:
-    """The line the user (and the browser test) reads after each solve: peak/min force per model."""
-    parts = []
+    """The line the user (and the browser test) reads after each solve: peak/min force per model, and
+    how far from the converged answer they may be (one sentence for the models that share it)."""
+    parts, labels_of = [], {}
     for label, result in label_results.items():
         p = np.asarray(result.contact_force_N)
         loss = " · LOSS OF CONTACT (the wheel leaves the rail)" if result.contact_loss.any() else ""
         parts.append(f"{label}: peak P = {p.max() / 1e3:.1f} kN, min P = {p.min() / 1e3:.1f} kN{loss}")
+        labels_of.setdefault(accuracy_sentence(accuracy_limits(result.scenario)), []).append(label)
+    for sentence, labels in labels_of.items():
+        who = "" if len(labels_of) == 1 else f" ({', '.join(labels)})"
+        parts.append(f"*Accuracy{who}:* {sentence}.")
     return "  \n".join(parts)
 
 

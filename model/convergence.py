@@ -27,6 +27,10 @@ from .timestep import FLAT_PASSAGE, coarse_time_scales, contact_period_s, resolv
 # the distance. Stated only where k resolves the sleeper spacing, as the fit does.
 RIGID_EDGE_ERROR_PER_JUMP = 1.05e-3
 ACCURACY_TARGET = 0.005  # of the static wheel load: the peak and the minimum contact force (docs/model.md)
+HARMONICS_PER_SLEEPER = 2  # the converged k: shortest wavelength l/k half the sleeper spacing (docs/model.md)
+# The fastest speed the automatic steps' accuracy is tested at (tests/test_accuracy_by_default.py, Hertz and
+# Model 1; Model 2's flat edges are over the target from about 100 km/h at the converged k anyway).
+TESTED_SPEED_MAX_KMH = 250.0
 
 
 def _worst_period_error(scales: dict, dt_s: float) -> tuple[float, str | None]:
@@ -63,6 +67,8 @@ def a_priori_error(result) -> dict:
         out[name] = {"dt_s": dt_s, "relative": error, "time_scale": scale}
         if error > out["relative"]:
             out["relative"], out["time_scale"] = error, scale
+    limits = accuracy_limits(scenario)
+    out.update(within_target=not limits, target_relative=ACCURACY_TARGET, limits=limits)
     edges = _rigid_edge_error(scenario)
     if edges is not None:
         out["rigid_edges"] = {
@@ -72,6 +78,39 @@ def a_priori_error(result) -> dict:
             "n_harmonics_for_target": rigid_edge_k_for(scenario, ACCURACY_TARGET),
         }
     return out
+
+
+def converged_n_harmonics(scenario: Scenario) -> int:
+    """k = 2l/l_s: the rail resolves the bending between sleepers (HARMONICS_PER_SLEEPER)."""
+    return HARMONICS_PER_SLEEPER * n_sleepers(scenario.rail, scenario.foundation)
+
+
+def accuracy_limits(scenario: Scenario) -> list[str]:
+    """Why a run of `scenario` may lie further than ACCURACY_TARGET from its converged answer, one
+    sentence per reason, each naming the option it comes from; empty where the defaults' tested
+    accuracy holds (the automatic step, the converged k, speeds up to TESTED_SPEED_MAX_KMH, Model 2's
+    flat edges within the target)."""
+    run, out = scenario.run, []
+    if run.dt_s is not None:
+        out.append(f"a fixed time step (run.dt_s = {run.dt_s * 1e3:.4g} ms), not the automatic one")
+    k, converged_k = scenario.rail.n_harmonics, converged_n_harmonics(scenario)
+    if k < converged_k:
+        out.append(f"k = {k} below 2l/l_s = {converged_k} (rail.n_harmonics): sleeper bays not resolved")
+    if run.speed_kmh > TESTED_SPEED_MAX_KMH:
+        out.append(f"{run.speed_kmh:g} km/h above the {TESTED_SPEED_MAX_KMH:g} km/h tested (run.speed_kmh)")
+    edges = _rigid_edge_error(scenario)
+    if edges is not None and edges > ACCURACY_TARGET:
+        out.append(f"Model 2's flat edges up to {100 * edges:.2g} % off (rail.n_harmonics ≥ "
+                   f"{rigid_edge_k_for(scenario, ACCURACY_TARGET)} for {100 * ACCURACY_TARGET:.2g} %)")  # fmt: skip
+    return out
+
+
+def accuracy_sentence(limits: list[str]) -> str:
+    """`accuracy_limits` as one sentence for a reader: the target met, or why not."""
+    target = f"{100 * ACCURACY_TARGET:.2g} % of the static load"
+    if not limits:
+        return f"peak and min force within {target} of the converged answer (as tested)"
+    return f"not known to be within {target}: " + "; ".join(limits)
 
 
 def rigid_edge_k_for(scenario: Scenario, relative: float) -> int:
@@ -92,7 +131,7 @@ def _rigid_edge_error(scenario: Scenario) -> float | None:
         return None
     if not resolves_sleeper_spacing(rail, n_sleepers(rail, scenario.foundation)):
         return None
-    k, converged_k = scenario.rail.n_harmonics, 2 * scenario.rail.length_m / scenario.foundation.sleeper_spacing_m
+    k, converged_k = scenario.rail.n_harmonics, converged_n_harmonics(scenario)
     return RIGID_EDGE_ERROR_PER_JUMP * rigid_jump_ratio(scenario) * (converged_k / k) ** 2
 
 

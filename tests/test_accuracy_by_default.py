@@ -1,6 +1,7 @@
 """Accurate by default: a run's automatic steps and k put its peak and minimum contact force within
 0.5 % of the static wheel load of the refined run (every step 4 times shorter; twice the harmonics),
-over the laws, speeds 10–200 km/h, deeper and sharp flats and a rough rail (the slow set's version
+over the laws, speeds 10–200 km/h (Hertz and Model 1 up to the fastest the results claim it for,
+convergence.TESTED_SPEED_MAX_KMH), deeper and sharp flats and a rough rail (the slow set's version
 of benchmarks/accuracy_table.py, over the converged track and the flat's first impacts)."""
 
 import functools
@@ -9,10 +10,13 @@ import numpy as np
 import pytest
 
 from vti.model import integrate, preset
+from vti.model.convergence import ACCURACY_TARGET, TESTED_SPEED_MAX_KMH
 
-TOLERANCE = 0.005  # of the static wheel load
+TOLERANCE = ACCURACY_TARGET  # of the static wheel load
 SPEEDS_KMH = (10.0, 36.0, 100.0, 200.0)
 EXTRA = (
+    ("hertz", TESTED_SPEED_MAX_KMH, ()),
+    (1, TESTED_SPEED_MAX_KMH, ()),
     ("hertz", 100.0, (("flat.depth_mm", 3.0),)),
     ("hertz", 60.0, (("flat.depth_mm", 2.0), ("flat.shape", "sharp"))),
     ("hertz", 100.0, (("flat.depth_mm", 0.0), ("roughness.profile", "fra4"), ("run.travel_m", 10.0))),

@@ -132,6 +132,9 @@ def test_summary_markdown_states_k_and_each_runs_estimated_error():
     assert f"| estimated error (a priori, % of a period) | {cells} |" in text
     edges = f"{100 * errors[1]['rigid_edges']['relative']:.2g}"
     assert f"| Model 2 at the flat's edges, from k [% of P0] | — | {edges} |" in text
+    assert (
+        "| peak and min force within 0.5 % of P0 of the converged answer | yes (as tested) | yes (as tested) |" in text
+    )
 
 
 def test_a_ghost_is_grey_and_dashed_under_the_runs_and_left_out_after_its_run_ended(results):

@@ -96,3 +96,29 @@ def test_the_rigid_edge_estimate_names_the_least_k_that_meets_the_target(capsys)
     assert rigid_edge_k_for(slow, ACCURACY_TARGET) == slow.rail.n_harmonics  # already within
     assert main(["run", "--model", "2", "--speed-kmh", "200", "--travel-m", "0.5"]) == 0
     assert f"(k ≥ {needed} for 0.5 %)" in capsys.readouterr().out
+
+
+def test_a_result_claims_the_accuracy_target_only_where_the_defaults_are_tested(capsys):
+    """The automatic step, the converged k, a speed the accuracy tests reach and (Model 2) flat edges
+    within the target: only then does a result say it is within 0.5 % of its converged answer. Each
+    departure is named by the option that causes it, in the JSON and in the text."""
+    from vti.model.convergence import TESTED_SPEED_MAX_KMH, accuracy_limits
+
+    def limits(name="converged", **overrides):
+        return accuracy_limits(preset(name, {"run.travel_m": 0.5, **overrides}))
+
+    assert limits() == [] and limits(**{"run.model": 1}) == [] and limits(**{"run.model": 2}) == []
+    assert limits(**{"run.speed_kmh": TESTED_SPEED_MAX_KMH}) == []
+    (paper,) = limits("paper")
+    assert "k = 10" in paper and "rail.n_harmonics" in paper
+    (given,) = limits(**{"run.dt_s": 1e-4})
+    assert "run.dt_s" in given
+    (fast,) = limits(**{"run.speed_kmh": TESTED_SPEED_MAX_KMH + 50})
+    assert "run.speed_kmh" in fast
+    (edges,) = limits(**{"run.model": 2, "run.speed_kmh": 200.0})
+    assert "rail.n_harmonics ≥ 1264" in edges
+    summary = simulate(preset("converged", {"run.travel_m": 0.5})).summary()["estimated_error"]
+    assert summary["within_target"] is True and summary["limits"] == [] and summary["target_relative"] == 0.005
+    assert main(["run", "--preset", "paper", "--travel-m", "0.5"]) == 0
+    text = capsys.readouterr().out
+    assert "accuracy: not known to be within 0.5 %" in text and "k = 10 below 2l/l_s = 300" in text

@@ -9,7 +9,7 @@ from vti.explorer.controls import ControlValues
 
 @pytest.fixture(scope="module")
 def app():
-    with solved_app(initial=ControlValues(preset="paper", model="both"), playing=False) as app:
+    with solved_app(initial=ControlValues(preset="paper", model="both", n_harmonics=10), playing=False) as app:
         yield app
 
 
@@ -39,3 +39,9 @@ def test_charts_get_the_compact_panel_layout(app):
     # the legend sits below the plot (never over the title), in a small font
     assert figure.layout.legend.orientation == "h" and figure.layout.legend.yanchor == "top"
     assert figure.layout.legend.y < 0 and figure.layout.legend.font.size == 9
+
+
+def test_the_summary_says_the_papers_k_is_not_converged_once_for_both_models(app):
+    line = app.gui_summary_line.content
+    assert "Model 1: peak P =" in line and "Model 2: peak P =" in line
+    assert line.count("*Accuracy:*") == 1 and "k = 10 below 2l/l_s = 300" in line

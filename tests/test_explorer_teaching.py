@@ -92,3 +92,19 @@ def test_the_stiff_track_scenario_is_the_track_of_the_low_speed_maximum():
         (2.5 * 120e6, 5 * 182e6, 5 * 78.4e6)
     )
     assert (named.values.model, named.values.flat_depth_mm) == ("hertz", 1.0) and "Sweep tab" in named.explanation
+
+
+def test_the_summary_states_each_models_accuracy_where_they_differ():
+    """A lecturer comparing Hertz with Model 2 at 200 km/h reads that Hertz is within the target and
+    Model 2's minimum may not be, with the k that would bring it there."""
+    from cached_runs import cached_run
+
+    from vti.explorer.live_charts import status_line
+
+    fast = (("run.speed_kmh", 200.0), ("run.travel_m", 0.5))
+    line = status_line({"Hertz": cached_run("converged", (("run.model", "hertz"), *fast)),
+                        "Model 2": cached_run("converged", (("run.model", 2), *fast))})  # fmt: skip
+    hertz, model2 = (part for part in line.split("  \n") if part.startswith("*Accuracy ("))
+    assert hertz.startswith("*Accuracy (Hertz):* peak and min force within 0.5 %")
+    assert model2.startswith("*Accuracy (Model 2):* not known to be within 0.5 %")
+    assert "rail.n_harmonics ≥ 1264" in model2

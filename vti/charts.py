@@ -16,6 +16,7 @@ import numpy as np
 import plotly.graph_objects as go
 from plotly.subplots import make_subplots
 
+from vti.model.convergence import ACCURACY_TARGET
 from vti.model.rail_basis import rail_basis
 from vti.model.result import VEHICLE_DOFS
 
@@ -469,6 +470,8 @@ def summary_rows(results: dict) -> tuple[list[str], list[list[str]]]:
     ]
     if any("rigid_edges" in (s.get("estimated_error") or {}) for s in summaries.values()):
         rows.append(row("Model 2 at the flat's edges, from k [% of P0]", _rigid_edges_cell))
+    target = f"{100 * ACCURACY_TARGET:.2g} %"
+    rows.append(row(f"peak and min force within {target} of P0 of the converged answer", _accuracy_cell))
     rows.append(row("solve time [s]", lambda s: f"{s['wall_time_s']:.3f}"))
     return header, rows
 
@@ -477,6 +480,14 @@ def _a_priori_cell(summary: dict) -> str:
     """The run's a-priori error and the time scale it comes from (model/convergence.py)."""
     error = summary.get("estimated_error") or {}
     return f"{100 * error['relative']:.2g} ({error['time_scale']})" if "time_scale" in error else "—"
+
+
+def _accuracy_cell(summary: dict) -> str:
+    """Whether the run lies where the defaults' accuracy is tested (convergence.accuracy_limits), or why not."""
+    error = summary.get("estimated_error") or {}
+    if "limits" not in error:
+        return "—"
+    return "yes (as tested)" if not error["limits"] else "not known: " + "; ".join(error["limits"])
 
 
 def _rigid_edges_cell(summary: dict) -> str:

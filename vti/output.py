@@ -6,6 +6,7 @@ and "most downward" is the most negative value.
 
 from __future__ import annotations
 
+from vti.model.convergence import accuracy_sentence
 from vti.model.parameters import Scenario
 from vti.model.roughness import psd_names
 from vti.tables import format_table, number
@@ -115,6 +116,8 @@ def run_text(summary: dict, scenario: Scenario) -> str:
                if edges else "")
             + " --check-convergence measures it"
         )  # fmt: skip
+        if "limits" in error:
+            extremes += f"\naccuracy: {accuracy_sentence(error['limits'])}"
     coarse, impact, ring = (summary.get(key) for key in ("coarse_dt_s", "impact_dt_s", "ring_down_dt_s"))
     notes = []
     if ring:  # the record's rows leave the contact mode to finer steps around the flat

@@ -143,7 +143,8 @@ def _extremes(result) -> tuple[float, float, float]:
 def check_convergence(scenario: Scenario, result) -> dict:
     """Rerun with every step halved and at 2k; the differences of the peak and minimum contact force /
     static load. An automatic step keeps its schedule (step_schedule.py): the fine, long and impact
-    steps are all halved, and the 2k rerun takes the same steps as `result`."""
+    steps are all halved, and the 2k rerun takes the same steps as `result`. `within_target` as in
+    `a_priori_error`, and the reruns' differences within the target too."""
     from .simulate import integrate  # simulate imports this module's a-priori estimate
 
     peak, low, static = _extremes(result)
@@ -163,4 +164,8 @@ def check_convergence(scenario: Scenario, result) -> dict:
             "min_force_difference": (low_r - low) / static,
         }
     out["relative"] = max(abs(v) for name in checks for k, v in out[name].items() if k.endswith("difference"))
+    limits = accuracy_limits(scenario)  # what the reruns cannot vouch for (k = 20 is no nearer k → ∞ than 10)
+    if out["relative"] > ACCURACY_TARGET:
+        limits.append(f"the reruns moved the extremes by {100 * out['relative']:.2g} % of the static load")
+    out.update(within_target=not limits, target_relative=ACCURACY_TARGET, limits=limits)
     return out

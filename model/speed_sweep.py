@@ -15,6 +15,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from .convergence import accuracy_limits
 from .cost import RunCost, estimate_cost
 from .parameters import Scenario
 from .result import Result
@@ -34,6 +35,7 @@ class SpeedPoint:
     static_contact_force_N: float  # the largest static wheel load at the start
     contact_loss: bool  # some wheel left the rail (`Result.contact_loss`)
     wheel_of_peak: int  # 1..4
+    accuracy_limits: tuple = ()  # why the extremes may lie beyond the accuracy target (`convergence.accuracy_limits`)
 
 
 def speed_scenario(scenario: Scenario, speed_kmh: float, travel_m: float = TRAVEL_M) -> Scenario:
@@ -52,6 +54,7 @@ def speed_point(result: Result) -> SpeedPoint:
         static_contact_force_N=float(np.max(result.static_contact_force_N)),
         contact_loss=bool(result.contact_loss.any()),
         wheel_of_peak=peak_wheel + 1,
+        accuracy_limits=tuple(accuracy_limits(result.scenario)),
     )
 
 

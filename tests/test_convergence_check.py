@@ -58,6 +58,7 @@ def test_check_convergence_flag_reports_both_reruns(capsys):
     assert main(["run", "--preset", "paper", "--travel-m", "1", "--check-convergence", "--json"]) == 0
     error = json.loads(capsys.readouterr().out)["estimated_error"]
     assert error["half_dt"]["n_harmonics"] == 10 and error["double_k"]["n_harmonics"] == 20
+    assert error["within_target"] is False and any("k = 10 below" in limit for limit in error["limits"])
     assert error["relative"] == pytest.approx(
         max(
             abs(error[n][k]) for n in ("half_dt", "double_k") for k in ("peak_force_difference", "min_force_difference")

@@ -1,13 +1,15 @@
 """Contact force against speed (`vti.model.speed_sweep`) and its chart: each point is the run's own extremes,
 the scenario keeps everything but speed and travel, and the chart shows what is done and what is to come."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
 from vti.model import preset, simulate
 from vti.model.speed_sweep import SPEEDS_KMH, TRAVEL_M, SpeedPoint, run_speed_point, speed_point, speed_scenario
 from vti.model.track import Zone
-from vti.speed_sweep_charts import LOSS_NAME, MIN_NAME, PEAK_NAME, PENDING_NAME, speed_sweep_figure
+from vti.speed_sweep_charts import LOSS_NAME, MIN_NAME, PEAK_NAME, PENDING_NAME, UNCERTAIN_NAME, speed_sweep_figure
 
 
 def test_the_sweep_runs_5_to_200_kmh_over_the_first_impacts_of_the_flat():
@@ -74,3 +76,18 @@ def test_an_empty_chart_already_spans_the_speeds_on_the_static_load():
     traces = {t.name: t for t in fig.data}
     assert len(traces[PEAK_NAME].x) == 0 and list(traces[PENDING_NAME].x) == list(SPEEDS_KMH)
     assert set(traces[PENDING_NAME].y) == {107.0}
+
+
+def test_a_point_carries_why_it_may_lie_beyond_the_accuracy_target_and_the_chart_rings_it():
+    """Model 2 at 200 km/h: its flat edges' estimate is over the target, and the point says so with the k
+    that would meet it; Hertz at the same speed is within. The chart rings the first point's peak and
+    minimum and names the reason on hover."""
+    fast_m2 = run_speed_point(preset("converged", {"run.model": 2}), 200, travel_m=0.5)
+    fast_hertz = run_speed_point(preset("converged", {"run.model": "hertz"}), 200, travel_m=0.5)
+    assert fast_hertz.accuracy_limits == ()
+    (why,) = fast_m2.accuracy_limits
+    assert "rail.n_harmonics ≥" in why
+    fig = speed_sweep_figure([dataclasses.replace(_point(20.0), accuracy_limits=(why,)), _point(30.0)], (20.0, 30.0))
+    ringed = {t.name: t for t in fig.data}[UNCERTAIN_NAME]
+    assert list(ringed.x) == [20.0, 20.0] and list(ringed.y) == pytest.approx([170.0, 40.0])
+    assert list(ringed.customdata) == [why, why]

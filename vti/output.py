@@ -116,8 +116,8 @@ def run_text(summary: dict, scenario: Scenario) -> str:
                if edges else "")
             + " --check-convergence measures it"
         )  # fmt: skip
-        if "limits" in error:
-            extremes += f"\naccuracy: {accuracy_sentence(error['limits'])}"
+    if "limits" in error:
+        extremes += f"\naccuracy: {accuracy_sentence(error['limits'])}"
     coarse, impact, ring = (summary.get(key) for key in ("coarse_dt_s", "impact_dt_s", "ring_down_dt_s"))
     notes = []
     if ring:  # the record's rows leave the contact mode to finer steps around the flat

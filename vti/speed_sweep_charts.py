@@ -1,8 +1,9 @@
 """The plotly figure of contact force against speed (`vti.model.speed_sweep`), drawn as points come in.
 
 A pure builder: it takes the points computed so far and the speeds still to come and draws the peak and
-the minimum contact force [kN] against speed [km/h], the static wheel load, and where a wheel left the
-rail. The x axis always spans the whole speed range, so a chart that is filling in shows how far it is.
+the minimum contact force [kN] against speed [km/h], the static wheel load, where a wheel left the
+rail, and which points are not known to be within the accuracy target (ringed; the reason on hover).
+The x axis always spans the whole speed range, so a chart that is filling in shows how far it is.
 """
 
 from __future__ import annotations
@@ -10,11 +11,13 @@ from __future__ import annotations
 import plotly.graph_objects as go
 
 from vti.charts import _layout
+from vti.model.convergence import ACCURACY_TARGET
 
 PEAK_NAME = "peak contact force"
 MIN_NAME = "minimum contact force"
 PENDING_NAME = "still to compute"
 LOSS_NAME = "a wheel left the rail"
+UNCERTAIN_NAME = f"not known within {100 * ACCURACY_TARGET:.2g} % of the static load"
 TITLE = "Contact force against speed"
 
 
@@ -66,6 +69,18 @@ def speed_sweep_figure(
             name=LOSS_NAME,
             marker=dict(symbol="x-thin", size=13, line=dict(width=3, color="#ff7f0e"), color="#ff7f0e"),
             hovertemplate="V = %{x:g} km/h: loss of contact<extra></extra>",
+        )
+    )
+    uncertain = [p for p in points if p.accuracy_limits]
+    fig.add_trace(
+        go.Scatter(
+            x=[p.speed_kmh for p in uncertain for _ in (0, 1)],
+            y=[f / 1e3 for p in uncertain for f in (p.contact_force_peak_N, p.contact_force_min_N)],
+            mode="markers",
+            name=UNCERTAIN_NAME,
+            marker=dict(symbol="circle-open", size=15, line=dict(width=1.5, color="#555555"), color="#555555"),
+            customdata=["; ".join(p.accuracy_limits) for p in uncertain for _ in (0, 1)],
+            hovertemplate="V = %{x:g} km/h: %{customdata}<extra></extra>",
         )
     )
     pending = [v for v in speeds if v not in done]

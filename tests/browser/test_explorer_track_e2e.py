@@ -83,7 +83,9 @@ def _wait_for_solve(app, condition) -> None:
         if solved is not None and condition(solved.values) and app.runner.wait_idle(0.1):
             return
         time.sleep(0.1)
-    raise AssertionError("the change was not solved")
+    raise AssertionError(
+        f"the change was not solved within {WAIT_MS / 1000:g} s; the page says: {app.gui_state.content!r}"
+    )
 
 
 def test_a_soft_spot_added_in_the_page_changes_the_ground_chart_and_tints_its_ballast(

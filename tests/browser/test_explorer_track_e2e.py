@@ -50,12 +50,27 @@ def paused_explorer():
     pytest.importorskip("viser")
     from vti.explorer.app import build_app
 
+    _compile_track_kernels()
     server = loopback_server()
     app = build_app(server, playing=False)
     assert app.runner.wait_idle(WAIT_MS / 1000), "the default scenario did not solve"
     yield app, f"http://127.0.0.1:{server.get_port()}"
     app.stop()
     server.stop()
+
+
+def _compile_track_kernels() -> None:
+    """In a fresh clone a soft spot's and a hanging sleeper's runs first compile their own kernel
+    specializations (about a minute on 2 idle cores, far longer beside a rendering browser): done here,
+    before any wait, so that the waits bound the page and the solve alone."""
+    from dataclasses import replace
+
+    from vti.explorer.controls import ControlValues, scenarios_from_controls
+    from vti.model import simulate
+
+    for track in ({"soft_spot_x_m": 45.0}, {"hanging_sleeper_x_m": 45.0}):
+        for scenario in scenarios_from_controls(replace(ControlValues(), **track)).values():
+            simulate(scenario.with_overrides({"run.travel_m": 0.5}))
 
 
 def _open(browser, url):
@@ -74,8 +89,12 @@ def _open(browser, url):
 
 
 def _wait_for_solve(app, condition) -> None:
-    """Until the published result satisfies `condition(values)` and nothing more is being solved."""
+    """Until the published result satisfies `condition(values)` and nothing more is being solved. On a
+    timeout the message holds every thread's stack, to tell a slow solve from a stuck one."""
+    import sys
+    import threading
     import time
+    import traceback
 
     deadline = time.monotonic() + WAIT_MS / 1000
     while time.monotonic() < deadline:
@@ -83,8 +102,15 @@ def _wait_for_solve(app, condition) -> None:
         if solved is not None and condition(solved.values) and app.runner.wait_idle(0.1):
             return
         time.sleep(0.1)
+    names = {t.ident: t.name for t in threading.enumerate()}
+    stacks = "".join(
+        f"\n--- {names.get(ident, ident)}\n" + "".join(traceback.format_stack(frame)[-8:])
+        for ident, frame in sys._current_frames().items()
+    )
+    solved = app.solved
     raise AssertionError(
-        f"the change was not solved within {WAIT_MS / 1000:g} s; the page says: {app.gui_state.content!r}"
+        f"the change was not solved within {WAIT_MS / 1000:g} s; the page says: {app.gui_state.content!r}; "
+        f"published: {solved is not None and condition(solved.values)}, last status: {app.runner.last_status}" + stacks
     )
 
 

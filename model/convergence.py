@@ -29,7 +29,7 @@ RIGID_EDGE_ERROR_PER_JUMP = 1.05e-3
 ACCURACY_TARGET = 0.005  # of the static wheel load: the peak and the minimum contact force (docs/model.md)
 HARMONICS_PER_SLEEPER = 2  # the converged k: shortest wavelength l/k half the sleeper spacing (docs/model.md)
 # The fastest speed the automatic steps' accuracy is tested at (tests/test_accuracy_by_default.py, Hertz and
-# Model 1; Model 2's flat edges are over the target from about 100 km/h at the converged k anyway).
+# Model 1; Model 2's flat-edge estimate is over the target from 48 km/h at the converged k anyway).
 TESTED_SPEED_MAX_KMH = 250.0
 
 
